@@ -1,0 +1,48 @@
+"""The ``effinav`` command: one console script, one subcommand per tool.
+
+Each subcommand lives in its own module under ``app/commands`` and exposes ``register`` (adds
+its parser, with an example in the epilog) and ``main(args) -> int``. Errors the user can fix
+(bad files, unknown names, bad config keys) are printed as one clear line, not a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from effinav.config import ConfigError
+
+COMMANDS = ["demo", "run", "episodes", "bench", "config"]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="effinav",
+        description="Training-free VLM object-goal navigation, and its Rerun debugger.",
+        epilog="example: effinav demo   (then: rerun recordings/<file>.rrd)",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name in COMMANDS:
+        module = importlib.import_module(f"app.commands.{name}")
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.handler(args) or 0)
+    except (ConfigError, FileNotFoundError, ValueError) as exc:
+        print(f"effinav {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"effinav {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

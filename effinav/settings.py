@@ -1,0 +1,28 @@
+"""The root of a run's configuration: one section per layer.
+
+``effinav config`` prints every key with its docstring; ``--config FILE.yaml`` and
+``--set section.key=value`` change them (see effinav.config).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from effinav.sim.config import SimConfig
+
+
+@dataclass
+class EpisodeConfig:
+    max_steps: int = 500
+    """Step limit of an episode (the paper uses 500)."""
+    success_distance: float = 1.0
+    """An episode succeeds when the agent stops within this many metres of a goal instance's
+    footprint (Habitat ObjectNav uses 1.0 m)."""
+
+
+@dataclass
+class RunConfig:
+    sim: SimConfig = field(default_factory=SimConfig)
+    """The built-in simulator: camera, depth model, body."""
+    episode: EpisodeConfig = field(default_factory=EpisodeConfig)
+    """Step limit and success rule."""

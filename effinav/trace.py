@@ -1,0 +1,106 @@
+"""StepTrace: everything worth seeing about one decision, as plain data.
+
+Agents never log. They return a StepTrace with each action, and the app (app/logger.py) turns
+it into Rerun entities. Keeping it a plain dataclass means a trace can be tested, compared and
+serialised without a viewer, the same way VLFM's ``policy_info`` feeds its visualiser.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from effinav.grid import GridSpec
+
+EVENT_KINDS = (
+    "unparseable_answer",
+    "vlm_error",
+    "all_rejected",
+    "frontier_fallback",
+    "detector_fired",
+    "goal_updated",
+    "replan",
+    "no_path",
+    "collision",
+    "stuck_recovery",
+    "memory_hit",
+    "interrupted",
+)
+"""The anomaly and state-change kinds an agent may report; `effinav inspect` lists them."""
+
+
+@dataclass
+class Event:
+    """A notable thing that happened during a step (shown as WARN or INFO in the text log)."""
+
+    kind: str
+    message: str
+    level: str = "WARN"
+
+    def __post_init__(self) -> None:
+        if self.kind not in EVENT_KINDS:
+            raise ValueError(f"unknown event kind {self.kind!r}; expected one of {EVENT_KINDS}")
+
+
+@dataclass
+class MapLayers:
+    """The agent's top-down map at this step (arrays indexed [row, col], see effinav.grid)."""
+
+    spec: GridSpec
+    obstacle: np.ndarray
+    """bool, obstacle cells."""
+    free: np.ndarray
+    """bool, cells seen free."""
+    explored: np.ndarray
+    """bool, cells the camera has swept within range."""
+
+
+@dataclass
+class Detection:
+    """A detector hit in image pixels: box (x0, y0, x1, y1), its label and score."""
+
+    box: tuple[float, float, float, float]
+    label: str
+    score: float = 1.0
+
+
+@dataclass
+class StepTrace:
+    """One step of an agent, for the debugger. Fields an agent does not use stay empty."""
+
+    mode: str = "explore"
+    """spin / explore / approach / stop."""
+    reason: str = ""
+    """Why the agent is in this mode or took this action, in words."""
+    candidates: np.ndarray | None = None
+    """int32 H x W: 0 where no candidate, k for candidate region k (numbered 1..K)."""
+    candidate_ids: list[int] = field(default_factory=list)
+    """The candidate numbers offered to the VLM (after pruning)."""
+    pruned_ids: list[int] = field(default_factory=list)
+    """Candidate numbers dropped before asking (already explored)."""
+    candidate_centres: list[tuple[float, float]] = field(default_factory=list)
+    """(u, v) pixel where each offered candidate's number was drawn."""
+    exchanges: list[Any] = field(default_factory=list)
+    """effinav.vlm.base.VQAExchange records, in the order they were asked."""
+    map: MapLayers | None = None
+    frontiers: np.ndarray | None = None
+    """(N, 2) world (x, y) of frontier cluster representatives."""
+    destination: tuple[float, float] | None = None
+    """World (x, y) the agent is heading to."""
+    destination_cells: np.ndarray | None = None
+    """(N, 2) world (x, y) of the accepted region's projected cells."""
+    path: np.ndarray | None = None
+    """(N, 2) world (x, y) of the planned path."""
+    detections: list[Detection] = field(default_factory=list)
+    goal_mask: np.ndarray | None = None
+    """bool H x W: the segmented goal object in the image."""
+    goal_xy: tuple[float, float] | None = None
+    """World (x, y) of the goal region's centre once the goal is found."""
+    events: list[Event] = field(default_factory=list)
+    timings_ms: dict[str, float] = field(default_factory=dict)
+    """Wall time of the step's parts (map, plan, vlm, ...)."""
+
+    def event(self, kind: str, message: str, level: str = "WARN") -> None:
+        self.events.append(Event(kind, message, level))
