@@ -1,0 +1,84 @@
+"""Build a VLM from the CLI's ``--vlm NAME[:ARG]`` plus ``--vlm-url/--vlm-model/--vlm-timeout``.
+
+Backends register a builder under a name, so a module outside this folder (the ground-truth
+oracle, a robot-side service) adds itself with :func:`register_backend` without this file
+knowing about it. A builder is called as ``builder(arg, url=..., model=..., timeout=..., **kw)``
+where ``arg`` is the text after the colon (or None) and returns a :class:`VLM`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from effinav.vlm.base import VLM
+from effinav.vlm.openai_client import DEFAULT_URL, OpenAICompatibleVLM
+from effinav.vlm.replay import ReplayVLM
+from effinav.vlm.transformers_backend import TransformersVLM
+
+Builder = Callable[..., VLM]
+_BACKENDS: dict[str, Builder] = {}
+
+
+def register_backend(name: str, builder: Builder, replace: bool = False) -> None:
+    """Make ``--vlm name`` build a VLM with ``builder``; a second registration needs replace."""
+    key = name.lower()
+    if key in _BACKENDS and not replace:
+        raise ValueError(f"a VLM backend named {name!r} is already registered")
+    _BACKENDS[key] = builder
+
+
+def available_backends() -> list[str]:
+    """The registered backend names, sorted."""
+    return sorted(_BACKENDS)
+
+
+def make_vlm(
+    spec: str,
+    url: str | None = None,
+    model: str | None = None,
+    timeout: float | None = None,
+    **kw: object,
+) -> VLM:
+    """The VLM ``spec`` names: ``openai``, ``transformers``, ``replay:FILE`` or a registered one.
+
+    For ``openai`` and ``transformers`` an ARG after the colon is the model (the same as
+    ``model``); ``timeout`` None keeps the backend's default; ``kw`` goes to the builder.
+    """
+    name, _, arg = spec.partition(":")
+    builder = _BACKENDS.get(name.strip().lower())
+    if builder is None:
+        raise ValueError(
+            f"unknown VLM backend {name!r} in --vlm {spec!r}; available: "
+            f"{', '.join(available_backends())}"
+        )
+    return builder(arg or None, url=url, model=model, timeout=timeout, **kw)
+
+
+def _model_from(arg: str | None, model: str | None, backend: str) -> str | None:
+    if arg and model and arg != model:
+        raise ValueError(f"--vlm {backend}:{arg} and --vlm-model {model} name different models")
+    return arg or model
+
+
+def _build_openai(arg, url, model, timeout, **kw) -> VLM:
+    if timeout is not None:
+        kw["timeout_s"] = timeout
+    return OpenAICompatibleVLM(url or DEFAULT_URL, _model_from(arg, model, "openai"), **kw)
+
+
+def _build_transformers(arg, url, model, timeout, **kw) -> VLM:
+    path = _model_from(arg, model, "transformers")
+    if path is None:
+        raise ValueError("--vlm transformers needs the model folder: --vlm-model PATH")
+    return TransformersVLM(path, timeout_s=timeout, **kw)
+
+
+def _build_replay(arg, url, model, timeout, **kw) -> VLM:
+    if not arg:
+        raise ValueError("--vlm replay needs the answers file: --vlm replay:FILE.jsonl")
+    return ReplayVLM(arg, **kw)
+
+
+register_backend("openai", _build_openai)
+register_backend("transformers", _build_transformers)
+register_backend("replay", _build_replay)
