@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from effinav.agents.exploring import AgentConfig
+from effinav.perception.gt_detector import GroundTruthDetectorConfig
 from effinav.sim.config import SimConfig
 
 
@@ -26,3 +28,7 @@ class RunConfig:
     """The built-in simulator: camera, depth model, body."""
     episode: EpisodeConfig = field(default_factory=EpisodeConfig)
     """Step limit and success rule."""
+    agent: AgentConfig = field(default_factory=AgentConfig)
+    """Map, spin, exploration and stopping rules shared by the map-building agents."""
+    gt_detector: GroundTruthDetectorConfig = field(default_factory=GroundTruthDetectorConfig)
+    """The simulator's ground-truth detector and its error rates."""

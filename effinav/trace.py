@@ -64,6 +64,11 @@ class Detection:
     box: tuple[float, float, float, float]
     label: str
     score: float = 1.0
+    mask: np.ndarray | None = None
+    """bool H x W of the object's pixels, when the detector or a segmenter gives one."""
+    true_category: str | None = None
+    """What the detected object really is (simulators only; None on real data). A detection
+    whose true category differs from its label is a Category Mismatch."""
 
 
 @dataclass

@@ -1,0 +1,46 @@
+"""``effinav demo``: one complete episode in a generated house, recorded for the viewer.
+
+It needs no model, no data and no GPU: the house is generated from the seed, and the agent's
+VLM is the offline stand-in. It ends with a one-line pointer for opening the recording.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from app.commands.common import add_config_args, add_parser
+from app.commands.run import run_from_args
+from app.sinks import add_sink_args
+from effinav.config import resolve
+from effinav.settings import RunConfig
+
+DEMO_AGENT = "random"
+
+
+def register(sub) -> None:
+    parser = add_parser(
+        sub, "demo", "Run a demo episode in a generated house and record it.",
+        "effinav demo --seed 1   (then: rerun recordings/<file>.rrd, or add --serve)",
+    )
+    parser.add_argument("--seed", type=int, default=1, help="house and episode seed (default 1)")
+    parser.add_argument("--goal", default="bed", help="goal category (default bed)")
+    parser.add_argument("--max-steps", type=int, default=150, help="step limit (default 150)")
+    add_sink_args(parser)
+    add_config_args(parser)
+    parser.set_defaults(handler=main)
+
+
+def main(args) -> int:
+    config = resolve(RunConfig(), args.config, args.overrides)
+    config.episode.max_steps = args.max_steps
+    run_args = argparse.Namespace(**vars(args), env="sim", agent=DEMO_AGENT, rooms=None,
+                                  houses=None, assets=None, house_index=0, episodes=None,
+                                  episode_id=None)
+    outcome = run_from_args(run_args, config, run_name="demo")
+    result = "found" if outcome.success else "did not find"
+    print(f"demo: the {DEMO_AGENT} agent {result} the {outcome.goal} in {outcome.steps} steps "
+          f"(SPL {outcome.spl or 0:.2f}).")
+    if outcome.recording:
+        print(f"open it with: rerun {outcome.recording}   (or: effinav replay "
+              f"{outcome.recording} --serve)")
+    return 0

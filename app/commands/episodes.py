@@ -1,0 +1,80 @@
+"""``effinav episodes make|info``: write ObjectNav episode files, and summarise any of them."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from app.commands.common import add_parser
+
+
+def register(sub) -> None:
+    parser = add_parser(
+        sub, "episodes", "Make ObjectNav episode files, or summarise one.",
+        "effinav episodes make --generated 10 --per-house 4 --seed 0 --out eps.json.gz",
+    )
+    inner = parser.add_subparsers(dest="episodes_command", metavar="ACTION")
+    inner.required = True
+    make = add_parser(
+        inner, "make", "Write episodes (Habitat ObjectNav schema) for ProcTHOR or generated "
+        "houses.",
+        "effinav episodes make --houses ../shared/data/procthor/houses-train.jsonl.gz "
+        "--assets ../shared/data/procthor/asset-database.json --per-house 2 --seed 0 "
+        "--out procthor.json.gz",
+    )
+    source = make.add_mutually_exclusive_group(required=True)
+    source.add_argument("--houses", metavar="FILE", help="ProcTHOR houses .jsonl.gz")
+    source.add_argument("--generated", type=int, metavar="N",
+                        help="use N procedurally generated houses (seeds 0..N-1)")
+    make.add_argument("--assets", metavar="FILE", help="ProcTHOR asset-database.json")
+    make.add_argument("--per-house", type=int, default=1, help="episodes per house (default 1)")
+    make.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
+    make.add_argument("--categories", help="comma-separated goal categories (default: all)")
+    make.add_argument("--min-distance", type=float, default=1.0,
+                      help="smallest geodesic distance, metres (default 1)")
+    make.add_argument("--max-distance", type=float, default=30.0,
+                      help="largest geodesic distance, metres (default 30)")
+    make.add_argument("--out", required=True, metavar="FILE.json.gz", help="output file")
+    make.set_defaults(handler=make_main)
+
+    info = add_parser(inner, "info", "Count the episodes, scenes and categories of a file.",
+                      "effinav episodes info eps.json.gz --json")
+    info.add_argument("path", help="episode file (.json or .json.gz), or a Habitat split folder")
+    info.add_argument("--json", action="store_true", help="print JSON")
+    info.set_defaults(handler=info_main)
+
+
+def make_main(args) -> int:
+    from effinav.episodes import make_episodes_for_generated, write_episodes
+
+    categories = [c.strip() for c in args.categories.split(",")] if args.categories else None
+    band = (args.min_distance, args.max_distance)
+    if args.houses:
+        from effinav.episodes.maker import make_episodes_for_procthor
+
+        if not args.assets:
+            raise ValueError("--houses needs --assets (the ProcTHOR asset-database.json)")
+        episodes = make_episodes_for_procthor(
+            Path(args.houses), Path(args.assets), args.per_house, args.seed,
+            categories=categories, geodesic_band=band,
+        )
+    else:
+        episodes = make_episodes_for_generated(
+            args.generated, args.per_house, args.seed, categories=categories, geodesic_band=band
+        )
+    write_episodes(Path(args.out), episodes)
+    print(f"wrote {len(episodes)} episodes to {args.out}")
+    return 0
+
+
+def info_main(args) -> int:
+    from effinav.episodes import episodes_info
+
+    info = episodes_info(Path(args.path))
+    if args.json:
+        print(json.dumps(info))
+    else:
+        print(f"{info['episodes']} episodes in {len(info['scenes'])} scenes")
+        for name, count in sorted(info["categories"].items()):
+            print(f"  {name}: {count}")
+    return 0

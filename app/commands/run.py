@@ -1,0 +1,84 @@
+"""``effinav run``: one episode end to end, a Rerun recording and a one-line JSON summary."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from app.agent_setup import add_agent_args, build_agent
+from app.commands.common import add_config_args, add_parser
+from app.episode_setup import add_episode_args, build_episode
+from app.logger import EpisodeLogger
+from app.runner import run_episode
+from app.sinks import SinkOptions, add_sink_args, open_recording
+from effinav.config import resolve, to_dict
+from effinav.settings import RunConfig
+
+
+def register(sub) -> None:
+    parser = add_parser(
+        sub, "run", "Run one episode and record it.",
+        "effinav run --env sim --agent frontier --goal bed --seed 3 --json",
+    )
+    add_episode_args(parser)
+    add_agent_args(parser)
+    parser.add_argument("--max-steps", type=int, default=None,
+                        help="step limit (default episode.max_steps = 500)")
+    parser.add_argument("--json", action="store_true", help="print a one-line JSON summary")
+    add_sink_args(parser)
+    add_config_args(parser)
+    parser.set_defaults(handler=main)
+
+
+def main(args) -> int:
+    config = resolve(RunConfig(), args.config, args.overrides)
+    if args.max_steps is not None:
+        config.episode.max_steps = args.max_steps
+    outcome = run_from_args(args, config, run_name=args.agent)
+    if args.json:
+        print(json.dumps(outcome.as_json()))
+    else:
+        print(f"{'success' if outcome.success else 'failure'}: {outcome.steps} steps, "
+              f"SPL {outcome.spl}, recording {outcome.recording}")
+    return 130 if outcome.stop_reason == "interrupted" else 0
+
+
+def run_from_args(args, config: RunConfig, run_name: str):
+    """Build the episode and the agent from ``args``, run it, record it; shared with demo."""
+    setup = build_episode(args, config)
+    agent = build_agent(args, config)
+    episode = setup.episode
+    sinks = SinkOptions.from_args(args, default_name=f"{run_name}-{setup.recording_name}")
+    stream = open_recording(f"{run_name}/{episode.scene_id}/{episode.episode_id}", sinks)
+    from effinav.sim.categories import CATEGORIES
+
+    logger = EpisodeLogger(stream, category_names=list(CATEGORIES))
+    first = setup.env.reset(episode)
+    logger.log_static(_description(run_name, setup, config), first, {
+        "episode_id": episode.episode_id, "scene_id": episode.scene_id,
+        "goal": episode.object_category, "agent": run_name, "config": to_dict(config),
+    })
+    try:
+        outcome = run_episode(
+            setup.env, agent, episode, goal=episode.object_category,
+            episode_id=episode.episode_id, scene_id=episode.scene_id,
+            max_steps=config.episode.max_steps, logger=logger,
+        )
+    finally:
+        logger.close()
+    outcome.recording = str(sinks.out) if sinks.out else None
+    if outcome.stop_reason == "interrupted":
+        print("interrupted: the episode was ended and marked interrupted", file=sys.stderr)
+    return outcome
+
+
+def _description(run_name: str, setup, config: RunConfig) -> str:
+    ep = setup.episode
+    return (
+        f"# EffiNav episode\n\n"
+        f"* agent: **{run_name}**\n* goal: **{ep.object_category}**\n"
+        f"* scene: `{ep.scene_id}` ({len(setup.house.rooms)} rooms, "
+        f"{len(setup.house.objects)} objects), episode `{ep.episode_id}`\n"
+        f"* start: ({ep.start_pose.x:.2f}, {ep.start_pose.y:.2f}), geodesic distance "
+        f"{ep.geodesic_distance:.2f} m\n* step limit: {config.episode.max_steps}\n"
+    )

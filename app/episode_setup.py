@@ -1,0 +1,105 @@
+"""From command-line arguments to (env, episode): the part every running command shares.
+
+``--env sim`` generates a house for ``--seed`` that is guaranteed to hold the goal category;
+``--env procthor`` loads house ``--house-index`` of a ProcTHOR file; ``--episodes FILE
+--episode-id ID`` replays a stored episode in whichever house its scene id names.
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass
+from pathlib import Path
+
+from effinav.envs.sim_env import SimEnv
+from effinav.episodes.maker import make_episodes
+from effinav.episodes.model import ObjectNavEpisode
+from effinav.episodes.scenes import generated_scene_id, procthor_scene_id, resolve_scene
+from effinav.settings import RunConfig
+from effinav.sim.categories import canonical_category
+from effinav.sim.house import House
+
+SIM_ENVS = ("sim", "procthor")
+
+
+def add_episode_args(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_argument_group("episode")
+    group.add_argument("--env", default="sim", choices=SIM_ENVS,
+                       help="sim: a generated house; procthor: a ProcTHOR house (default sim)")
+    group.add_argument("--goal", default=None,
+                       help="goal category, e.g. bed, toilet, 'table lamp' (default bed)")
+    group.add_argument("--seed", type=int, default=0,
+                       help="seed of the generated house and of the episode (default 0)")
+    group.add_argument("--rooms", type=int, default=None,
+                       help="number of rooms of the generated house (1-10, default: by seed)")
+    group.add_argument("--houses", metavar="FILE", help="ProcTHOR houses .jsonl.gz")
+    group.add_argument("--assets", metavar="FILE", help="ProcTHOR asset-database.json")
+    group.add_argument("--house-index", type=int, default=0, help="house of --houses to load")
+    group.add_argument("--episodes", metavar="FILE", help="episode file (Habitat schema)")
+    group.add_argument("--episode-id", help="which episode of --episodes to run")
+
+
+@dataclass
+class EpisodeSetup:
+    house: House
+    episode: ObjectNavEpisode
+    env: SimEnv
+
+    @property
+    def recording_name(self) -> str:
+        return f"{self.episode.scene_id}-{self.episode.episode_id}"
+
+
+def build_episode(args: argparse.Namespace, config: RunConfig) -> EpisodeSetup:
+    """The house, the episode and a SimEnv ready to reset, or a ValueError naming the problem."""
+    if args.episodes:
+        episode = _stored_episode(args)
+        house = resolve_scene(episode, args.houses, args.assets)
+    else:
+        goal = canonical_category(args.goal or "bed")
+        house, scene_id = _house_for(args, goal)
+        made = make_episodes([(scene_id, house)], per_house=1, seed=args.seed,
+                             categories=[goal], success_distance=config.episode.success_distance,
+                             resolution=config.sim.nav_resolution,
+                             body_radius=config.sim.body_radius)
+        if not made:
+            raise ValueError(
+                f"no reachable '{goal}' episode in house {house.house_id!r}; try another --seed"
+            )
+        episode = made[0]
+        episode.info["generator"] = {"num_rooms": args.rooms, "required_categories": [goal]}
+    env = SimEnv(house, config.sim, success_distance=config.episode.success_distance)
+    return EpisodeSetup(house, episode, env)
+
+
+def _house_for(args: argparse.Namespace, goal: str) -> tuple[House, str]:
+    if args.env == "procthor":
+        if not args.houses or not args.assets:
+            raise ValueError("--env procthor needs --houses FILE and --assets FILE")
+        from effinav.sim.procthor import load_procthor_house
+
+        house = load_procthor_house(Path(args.houses), args.house_index, Path(args.assets))
+        if goal not in house.categories():
+            present = ", ".join(sorted(house.categories()))
+            raise ValueError(f"ProcTHOR house {args.house_index} has no '{goal}'; it has: "
+                             f"{present}")
+        return house, procthor_scene_id(args.houses, args.house_index)
+    from effinav.sim.procedural import generate_house
+
+    house = generate_house(args.seed, num_rooms=args.rooms, required_categories=(goal,))
+    return house, generated_scene_id(args.seed)
+
+
+def _stored_episode(args: argparse.Namespace) -> ObjectNavEpisode:
+    from effinav.episodes.habitat_files import read_episodes
+
+    episodes = read_episodes(Path(args.episodes))
+    if not episodes:
+        raise ValueError(f"episode file {args.episodes} holds no episodes")
+    if args.episode_id is None:
+        return episodes[0]
+    for episode in episodes:
+        if episode.episode_id == str(args.episode_id):
+            return episode
+    raise ValueError(f"episode id {args.episode_id!r} is not in {args.episodes} "
+                     f"({len(episodes)} episodes, ids {episodes[0].episode_id}..)")

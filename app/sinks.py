@@ -1,0 +1,111 @@
+"""Where a recording goes: a file, a running viewer, a served gRPC + web viewer, or several.
+
+The flags follow ``rr.script_add_args`` (``--save`` is spelled ``--out`` here, as every
+effinav command writes a file by default). Serving binds 127.0.0.1 unless ``--bind`` asks for
+another address, and the server keeps at most ``--server-memory-limit`` of data, dropping the
+oldest first, so a long live run cannot eat the machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import rerun as rr
+
+APPLICATION_ID = "effinav"
+"""One application id for every recording, so one blueprint serves all of them."""
+
+RECORDINGS_DIR = Path(__file__).resolve().parents[1] / "recordings"
+
+
+def add_sink_args(parser: argparse.ArgumentParser, default_out: bool = True) -> None:
+    parser.add_argument(
+        "--out", metavar="FILE.rrd",
+        help="write the recording here (default: recordings/<run>-<scene>-<episode>.rrd)"
+        if default_out else "write the recording to this file",
+    )
+    if default_out:
+        parser.add_argument("--no-save", action="store_true", help="write no recording file")
+    parser.add_argument(
+        "--connect", metavar="URL", nargs="?", const="rerun+http://127.0.0.1:9876/proxy",
+        help="stream to a running viewer (default URL rerun+http://127.0.0.1:9876/proxy)",
+    )
+    parser.add_argument(
+        "--serve", action="store_true", help="host a gRPC server and the web viewer"
+    )
+    parser.add_argument("--bind", default="127.0.0.1", help="address --serve binds to")
+    parser.add_argument("--grpc-port", type=int, default=9876, help="gRPC port for --serve")
+    parser.add_argument("--web-port", type=int, default=9090, help="web viewer port for --serve")
+    parser.add_argument(
+        "--server-memory-limit", default="512MiB",
+        help="how much data --serve keeps before dropping the oldest (e.g. 512MiB, 2GiB)",
+    )
+
+
+@dataclass
+class SinkOptions:
+    out: Path | None = None
+    connect: str | None = None
+    serve: bool = False
+    bind: str = "127.0.0.1"
+    grpc_port: int = 9876
+    web_port: int = 9090
+    server_memory_limit: str = "512MiB"
+
+    @classmethod
+    def from_args(cls, args: argparse.Namespace, default_name: str | None) -> SinkOptions:
+        out = getattr(args, "out", None)
+        if out is None and default_name and not getattr(args, "no_save", False):
+            out = RECORDINGS_DIR / f"{safe_name(default_name)}.rrd"
+        return cls(
+            out=Path(out) if out else None,
+            connect=getattr(args, "connect", None),
+            serve=bool(getattr(args, "serve", False)),
+            bind=getattr(args, "bind", "127.0.0.1"),
+            grpc_port=getattr(args, "grpc_port", 9876),
+            web_port=getattr(args, "web_port", 9090),
+            server_memory_limit=getattr(args, "server_memory_limit", "512MiB"),
+        )
+
+
+def safe_name(text: str) -> str:
+    """A file-name-safe version of a run/scene/episode id."""
+    return re.sub(r"[^A-Za-z0-9._-]+", "_", text).strip("_") or "recording"
+
+
+def open_recording(recording_id: str, options: SinkOptions, blueprint=None) -> rr.RecordingStream:
+    """A RecordingStream writing to every sink the options ask for."""
+    stream = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id)
+    sinks: list = []
+    if options.out is not None:
+        options.out.parent.mkdir(parents=True, exist_ok=True)
+        sinks.append(rr.FileSink(str(options.out)))
+    if options.connect:
+        sinks.append(rr.GrpcSink(options.connect))
+    if options.serve:
+        sinks.append(
+            rr.GrpcServerSink(
+                bind_ip=options.bind, port=options.grpc_port,
+                server_memory_limit=options.server_memory_limit,
+            )
+        )
+    if not sinks:
+        raise ValueError("no recording sink: give --out, --connect or --serve")
+    stream.set_sinks(*sinks, default_blueprint=blueprint)
+    if blueprint is not None:
+        stream.send_blueprint(blueprint, make_active=True, make_default=True)
+    if options.serve:
+        host = "127.0.0.1" if options.bind in ("0.0.0.0", "::") else options.bind
+        rr.serve_web_viewer(
+            web_port=options.web_port, open_browser=False,
+            connect_to=f"rerun+http://{host}:{options.grpc_port}/proxy",
+        )
+    return stream
+
+
+def serve_hint(options: SinkOptions) -> str:
+    host = "127.0.0.1" if options.bind in ("0.0.0.0", "::") else options.bind
+    return f"http://{host}:{options.web_port}?url=rerun%2Bhttp://{host}:{options.grpc_port}/proxy"

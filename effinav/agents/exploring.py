@@ -1,0 +1,221 @@
+"""What every map-building agent does, whatever decides where to explore.
+
+Per step: integrate the frame into the top-down map; spin 360 degrees at the start (DESIGN.md
+step 1); look for the goal; once found, drive to it with no more exploration decisions and
+stop within the reach threshold (step 9); otherwise ask the subclass where to explore and
+drive there. Subclasses implement only ``choose_exploration`` (nearest frontier, or the VLM
+modules a-c).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from effinav.agents.base import Agent
+from effinav.agents.navigator import Navigator
+from effinav.mapping.config import MapConfig
+from effinav.mapping.frontiers import find_frontiers, nearest_frontier
+from effinav.mapping.topdown import TopDownMap
+from effinav.perception.goal_region import goal_points
+from effinav.planning.follower import FollowerConfig
+from effinav.planning.plan import traversable
+from effinav.trace import MapLayers, StepTrace
+from effinav.types import Action, Observation
+
+
+@dataclass
+class ExplorationTarget:
+    """Where to drive next: world points to come within ``reach`` of, and why."""
+
+    points: np.ndarray
+    reach: float
+    label: str
+    reason: str
+
+
+@dataclass
+class AgentConfig:
+    spin_turns: int = 12
+    """Turns of the initial spin (12 x 30 degrees = 360)."""
+    turn_deg: float = 30.0
+    """Angle of one turn action, degrees."""
+    body_radius: float = 0.18
+    """Robot radius, metres."""
+    clearance: float = 0.07
+    """Extra margin added to the body radius when inflating obstacles for planning: map cells
+    are 5 cm, so a path planned with the bare radius grazes door jambs and collides."""
+    reach_distance: float = 0.75
+    """Stop when the map distance to the goal region is below this (15 px at 5 cm)."""
+    redetect_every: int = 5
+    """While approaching a found goal, re-run the detector every this many steps."""
+    redecide_every: int = 20
+    """Choose a new exploration target after this many steps even if not yet reached."""
+    replan_every: int = 10
+    """Re-run A* to the current target at least this often (the map keeps changing)."""
+    frontier_min_size: int = 5
+    """Frontier clusters smaller than this many cells are ignored."""
+    frontier_reach: float = 0.3
+    """Distance to a frontier cell at which it counts as reached, metres."""
+    max_idle_decisions: int = 3
+    """Stop after this many consecutive steps with no reachable target at all (the agent has
+    explored all the space it can reach)."""
+    map: MapConfig = field(default_factory=MapConfig)
+    """The agent's top-down map."""
+
+
+class ExploringAgent(Agent):
+    """Map, spin, explore, find, approach, stop. ``detector.detect(obs, goal)`` finds the goal."""
+
+    def __init__(self, detector, config: AgentConfig | None = None) -> None:
+        self.config = config or AgentConfig()
+        self.detector = detector
+        self.goal = ""
+        self._new_map()
+
+    def _new_map(self) -> None:
+        cfg = self.config
+        self.map: TopDownMap | None = None
+        follower = FollowerConfig(turn_deg=cfg.turn_deg)
+        radius = cfg.body_radius + cfg.clearance
+        self.explorer = Navigator(radius, follower, cfg.replan_every)
+        self.approacher = Navigator(radius, follower, cfg.replan_every)
+        self.step_count = 0
+        self.spins_left = cfg.spin_turns
+        self.goal_xy: np.ndarray | None = None
+        self._frontiers: list = []
+        self._explore_reason = ""
+        self._steps_on_target = 0
+        self._idle = 0
+        self._last_detect = -10**9
+
+    def reset(self, goal: str) -> None:
+        self.goal = goal
+        self._new_map()
+
+    # -- the step -------------------------------------------------------------------------
+    def act(self, observation: Observation) -> tuple[Action, StepTrace]:
+        trace = StepTrace()
+        t0 = time.perf_counter()
+        if self.map is None:
+            self.map = TopDownMap(self.config.map, center_xy=(observation.pose.x,
+                                                               observation.pose.y))
+        self.map.update(observation)
+        free = traversable(self.map, self.config.body_radius + self.config.clearance)
+        trace.timings_ms["map"] = (time.perf_counter() - t0) * 1000.0
+        if observation.collided:
+            trace.event("collision", "the last move was blocked", "INFO")
+        self._look_for_goal(observation, trace)
+        action = self._decide(observation, free, trace)
+        self.step_count += 1
+        self._fill_trace(trace, observation, free)
+        trace.timings_ms["step"] = (time.perf_counter() - t0) * 1000.0
+        return action, trace
+
+    def _decide(self, observation: Observation, free: np.ndarray, trace: StepTrace) -> Action:
+        if self.spins_left > 0:
+            self.spins_left -= 1
+            trace.mode, trace.reason = "spin", f"initial spin, {self.spins_left} turns left"
+            return Action.TURN_LEFT
+        if self.goal_xy is not None:
+            status = self.approacher.step(self.map, free, observation.pose,
+                                          observation.collided, trace)
+            if status.state == "arrived":
+                trace.mode = "stop"
+                trace.reason = (f"within {self.config.reach_distance:.2f} m of the "
+                                f"{self.goal} region")
+                return Action.STOP
+            if status.action is not None:
+                trace.mode, trace.reason = "approach", f"driving to the {self.goal}"
+                return status.action
+            trace.event("no_path", f"the {self.goal} region is not reachable yet; exploring")
+        return self._explore(observation, free, trace)
+
+    def _explore(self, observation: Observation, free: np.ndarray, trace: StepTrace) -> Action:
+        """Keep driving to the current exploration target; choose a new one when it is
+        reached, unreachable, or has been pursued for ``redecide_every`` steps."""
+        nav, pose = self.explorer, observation.pose
+        keep = nav.has_target and self._steps_on_target < self.config.redecide_every
+        for _attempt in range(2):
+            if not keep:
+                target = self.choose_exploration(observation, free, trace)
+                self._steps_on_target = 0
+                if target is None:
+                    break
+                nav.set_target(target.points, target.reach, target.label)
+                self._explore_reason = target.reason
+            keep = False
+            status = nav.step(self.map, free, pose, observation.collided, trace)
+            if status.action is not None:
+                self._idle = 0
+                self._steps_on_target += 1
+                trace.mode, trace.reason = "explore", self._explore_reason
+                return status.action
+            nav.clear()
+        self._idle += 1
+        if self._idle >= self.config.max_idle_decisions:
+            trace.mode = "stop"
+            trace.reason = "no reachable frontier or region left: explored all reachable space"
+            return Action.STOP
+        trace.mode, trace.reason = "explore", "nothing reachable to explore: turning to look"
+        return Action.TURN_LEFT
+
+    def choose_exploration(self, observation: Observation, free: np.ndarray,
+                           trace: StepTrace) -> ExplorationTarget | None:
+        """Where to explore next; None when there is nowhere. The base rule: nearest frontier."""
+        return self.nearest_frontier_target(observation, free, trace)
+
+    def nearest_frontier_target(self, observation, free, trace) -> ExplorationTarget | None:
+        frontiers = find_frontiers(self.map.explored, free, self.config.frontier_min_size)
+        self._frontiers = frontiers
+        start = self.map.spec.to_cell(observation.pose.x, observation.pose.y)
+        best = nearest_frontier(frontiers, free, (int(start[0]), int(start[1])))
+        if best is None:
+            return None
+        x, y = self.map.spec.to_world(best.cell[0], best.cell[1])
+        distance = best.distance * self.map.spec.resolution
+        return ExplorationTarget(np.array([[x, y]]), self.config.frontier_reach, "frontier",
+                                 f"nearest frontier, {distance:.1f} m away by path")
+
+    # -- goal -----------------------------------------------------------------------------
+    def _look_for_goal(self, observation: Observation, trace: StepTrace) -> None:
+        approaching = self.goal_xy is not None
+        if approaching and self.step_count - self._last_detect < self.config.redetect_every:
+            return
+        self._last_detect = self.step_count
+        detections = self.detector.detect(observation, self.goal)
+        trace.detections = detections
+        points = [goal_points(d.mask, observation) for d in detections if d.mask is not None]
+        points = [p for p in points if len(p)]
+        if not points:
+            return
+        merged = np.concatenate(points)
+        if not approaching:
+            trace.event("detector_fired", f"{self.goal} detected ({len(detections)} box(es)); "
+                        "driving to it with no more exploration decisions", "INFO")
+            self.goal_xy = merged
+        else:
+            trace.event("goal_updated", f"{self.goal} re-detected; goal region updated", "INFO")
+            self.goal_xy = np.concatenate([self.goal_xy, merged])[-2000:]
+        self.approacher.set_target(self.goal_xy, self.config.reach_distance, self.goal)
+        trace.goal_mask = np.any([d.mask for d in detections if d.mask is not None], axis=0)
+
+    # -- trace ----------------------------------------------------------------------------
+    def _fill_trace(self, trace: StepTrace, observation: Observation, free: np.ndarray) -> None:
+        m = self.map
+        trace.map = MapLayers(m.spec, m.obstacle, m.free, m.explored)
+        if self._frontiers:
+            cells = np.array([f.representative for f in self._frontiers])
+            x, y = m.spec.to_world(cells[:, 0], cells[:, 1])
+            trace.frontiers = np.stack([x, y], axis=1)
+        nav = self.approacher if self.approacher.has_target else self.explorer
+        if nav.path is not None:
+            trace.path = nav.path.xy
+        if nav.has_target:
+            centre = nav.points.mean(axis=0)
+            trace.destination = (float(centre[0]), float(centre[1]))
+        if self.goal_xy is not None:
+            centre = self.goal_xy.mean(axis=0)
+            trace.goal_xy = (float(centre[0]), float(centre[1]))

@@ -1,0 +1,171 @@
+"""The built-in simulator as an Env: ray-cast RGB-D frames plus grid kinematics in a House.
+
+Observations carry the odometry pose; the true pose, path length and collision count are kept
+here for metrics. Ground-truth semantic and instance images ride along for the stand-in
+components (oracle VLM, ground-truth detector), and ``extras["room_type"]`` names the room
+under the agent (None between rooms, e.g. inside a wall's doorway).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from effinav.envs.base import Env
+from effinav.polygon import distance_to_polygon
+from effinav.sim.config import SimConfig
+from effinav.sim.house import House, HouseObject, Room
+from effinav.sim.kinematics import Kinematics
+from effinav.sim.navgrid import NavGrid, geodesic_distance_map, goal_cells, navigable_grid
+from effinav.sim.render import Renderer
+from effinav.sim.scene import build_scene
+from effinav.types import Action, Observation, Pose
+
+
+def start_pose_of(episode) -> Pose:
+    """The start of ``episode``: a Pose, an ``(x, y, yaw)`` triple, or any object with a
+    ``start_pose`` (an ObjectNavEpisode, for instance)."""
+    if isinstance(episode, Pose):
+        return episode
+    start = getattr(episode, "start_pose", None)
+    if isinstance(start, Pose):
+        return start
+    if isinstance(episode, (tuple, list)) and len(episode) == 3:
+        return Pose(*(float(v) for v in episode))
+    raise TypeError(
+        f"cannot start an episode from {type(episode).__name__}: expected a Pose, (x, y, yaw) "
+        "or an object with a start_pose"
+    )
+
+
+def room_at(house: House, x: float, y: float) -> Room | None:
+    """The room whose floor polygon contains (x, y), or None."""
+    for room in house.rooms:
+        if distance_to_polygon(np.array([x, y]), room.polygon) == 0.0:
+            return room
+    return None
+
+
+class SimEnv(Env):
+    """ObjectNav in one House.
+
+    ``navgrid`` defaults to the house's navigable grid at the config's resolution and body
+    radius. ``success_distance`` (metres from a goal object's footprint) defines the success
+    region, as in effinav.settings.EpisodeConfig; ``step_seconds`` spaces the timestamps.
+    """
+
+    def __init__(
+        self, house: House, config: SimConfig | None = None, navgrid: NavGrid | None = None,
+        success_distance: float = 1.0, step_seconds: float = 1.0,
+    ) -> None:
+        self.house = house
+        self.config = config or SimConfig()
+        if navgrid is None:
+            navgrid = navigable_grid(
+                house, resolution=self.config.nav_resolution, body_radius=self.config.body_radius
+            )
+        self.navgrid = navgrid
+        self.success_distance = success_distance
+        self.step_seconds = step_seconds
+        self.renderer = Renderer(build_scene(house), self.config)
+        self.kinematics = Kinematics.from_config(self.navgrid.free, self.navgrid.spec, self.config)
+        self.goal_category: str | None = None
+        self.steps = 0
+        self.path_length = 0.0
+        self.collisions = 0
+        self._start: Pose | None = None
+        self._distance_map: np.ndarray | None = None
+
+    def reset(self, episode) -> Observation:
+        """Start ``episode``: a start pose (see :func:`start_pose_of`); an episode object's
+        ``object_category``, when it has one, becomes the goal of the distance methods."""
+        self.goal_category = getattr(episode, "object_category", None)
+        return self._restart(start_pose_of(episode))
+
+    def reset_to(self, pose: Pose) -> Observation:
+        """Start a goal-less episode at ``pose`` (for tools and tests)."""
+        self.goal_category = None
+        return self._restart(pose)
+
+    def step(self, action: Action | str | int) -> Observation:
+        if self._start is None:
+            raise RuntimeError("SimEnv.step called before reset")
+        before = self.kinematics.true_pose
+        collided = self.kinematics.step(action)
+        self.steps += 1
+        self.collisions += int(collided)
+        self.path_length += before.distance_to(self.kinematics.true_pose)
+        return self._observe(collided)
+
+    def true_pose(self) -> Pose | None:
+        return self.kinematics.true_pose if self._start is not None else None
+
+    def geodesic_distance(self) -> float | None:
+        return None if self._start is None else self._distance_from(self._start)
+
+    def distance_to_goal(self) -> float | None:
+        return None if self._start is None else self._distance_from(self.kinematics.true_pose)
+
+    def is_success(self) -> bool | None:
+        goals = self._goal_objects()
+        if self._start is None or goals is None:
+            return None
+        xy = self.kinematics.true_pose.xy
+        return any(
+            float(distance_to_polygon(xy, o.box.footprint())) <= self.success_distance
+            for o in goals
+        )
+
+    def _restart(self, pose: Pose) -> Observation:
+        if not bool(self.navgrid.is_free(pose.x, pose.y)):
+            raise ValueError(
+                f"start ({pose.x:.3f}, {pose.y:.3f}) is not navigable in house "
+                f"{self.house.house_id!r}"
+            )
+        self.kinematics.reset(pose)
+        self.renderer.reseed(self.config.seed)
+        self._start = pose
+        self._distance_map = None
+        self.steps = 0
+        self.path_length = 0.0
+        self.collisions = 0
+        return self._observe(False)
+
+    def _observe(self, collided: bool) -> Observation:
+        true = self.kinematics.true_pose
+        frame = self.renderer.render(true)
+        room = room_at(self.house, true.x, true.y)
+        return Observation(
+            rgb=frame.rgb,
+            depth=frame.depth,
+            pose=self.kinematics.odometry_pose,
+            intrinsics=self.renderer.intrinsics,
+            camera_height=self.config.camera_height,
+            camera_pitch=math.radians(self.config.camera_pitch_deg),
+            timestamp=self.steps * self.step_seconds,
+            collided=collided,
+            semantic=frame.semantic,
+            instance=frame.instance,
+            extras={"room_type": room.room_type if room is not None else None},
+        )
+
+    def _goal_objects(self) -> list[HouseObject] | None:
+        """Objects of the goal category (any instance counts); None without a goal."""
+        if self.goal_category is None:
+            return None
+        return self.house.objects_of(self.goal_category)
+
+    def _distance_from(self, pose: Pose) -> float | None:
+        """Geodesic distance to the goal's success region (computed once per episode)."""
+        goals = self._goal_objects()
+        if goals is None:
+            return None
+        if self._distance_map is None:
+            footprints = [o.box.footprint() for o in goals]
+            mask = goal_cells(self.navgrid, footprints, self.success_distance)
+            self._distance_map = geodesic_distance_map(self.navgrid.free, self.navgrid.spec, mask)
+        row, col = self.navgrid.spec.to_cell(pose.x, pose.y)
+        if not self.navgrid.spec.contains(row, col):
+            return math.inf
+        return float(self._distance_map[row, col])

@@ -1,0 +1,249 @@
+"""Episode files in Habitat's ObjectNav JSON schema (optionally gzipped).
+
+A file holds ``episodes``, ``category_to_task_category_id``,
+``category_to_scene_annotation_category_id`` and ``goals_by_category`` keyed
+``"<basename of scene_id>_<category>"``; each episode keeps its goals there and an empty
+``goals`` list, as in Habitat's released data. Habitat's split layout (a top file with no
+episodes beside ``content/<scene>.json.gz`` files) is read too; we write single files. This
+module is the only place (with habitat_frame) that sees Habitat coordinates.
+"""
+
+from __future__ import annotations
+
+import gzip
+import json
+from collections import Counter
+from pathlib import Path, PurePosixPath
+
+from effinav.episodes.habitat_frame import (
+    position_from_habitat,
+    position_to_habitat,
+    yaw_from_habitat,
+    yaw_to_habitat,
+)
+from effinav.episodes.model import GoalInstance, ObjectNavEpisode, ViewPoint
+from effinav.sim.categories import CATEGORY_INFO, category_index
+from effinav.types import Pose
+
+
+def goals_key(scene_id: str, category: str) -> str:
+    """Habitat's key into ``goals_by_category`` (ObjectGoalNavEpisode.goals_key)."""
+    return f"{PurePosixPath(scene_id).name}_{category}"
+
+
+def category_ids(categories) -> dict[str, int]:
+    """Task category ids: a vocabulary category keeps its index in effinav.sim.categories (so
+    the six HM3D goals get Habitat's ids 0-5); others follow it in sorted order."""
+    known = sorted((c for c in categories if c in CATEGORY_INFO), key=category_index)
+    others = sorted(c for c in categories if c not in CATEGORY_INFO)
+    ids = {c: category_index(c) for c in known}
+    ids.update({c: len(CATEGORY_INFO) + i for i, c in enumerate(others)})
+    return ids
+
+
+def read_episodes(path) -> list[ObjectNavEpisode]:
+    """All episodes of a file, of a Habitat split whose episodes live in ``content/`` beside
+    the top file, or of a folder (its ``content/`` files if it has them, else its own).
+
+    Raises ValueError naming the episode and field when an episode is malformed, its category
+    is not in the file's ``category_to_task_category_id``, or its goals are missing.
+    """
+    path = Path(path)
+    if path.is_dir():
+        folder = path / "content" if (path / "content").is_dir() else path
+        documents, known = [_load(p) for p in _episode_files(folder)], {}
+        if not documents:
+            raise ValueError(f"{path}: no episode files (.json or .json.gz) in this folder")
+    else:
+        top = _load(path)
+        documents = [top]
+        content = path.parent / "content"
+        if not top.get("episodes") and content.is_dir():
+            documents = [_load(p) for p in _episode_files(content)]
+        known = top.get("category_to_task_category_id") or {}
+    episodes = []
+    for doc in documents:
+        categories = doc.get("category_to_task_category_id") or known
+        goals_by_key = {
+            key: [_goal_from_habitat(g) for g in goals]
+            for key, goals in (doc.get("goals_by_category") or {}).items()
+        }
+        episodes += [_episode_from_habitat(e, goals_by_key, categories) for e in doc["episodes"]]
+    return episodes
+
+
+def write_episodes(path, episodes: list[ObjectNavEpisode]) -> None:
+    """Write episodes to one Habitat-schema file, gzipped when the name ends in ``.gz``.
+
+    Raises ValueError when two
+    episodes need the same ``goals_by_category`` key with different goals (two scene ids
+    sharing a basename): write those to separate files.
+    """
+    goals_by_key: dict[str, list[dict]] = {}
+    owner: dict[str, tuple[ObjectNavEpisode, list[GoalInstance]]] = {}
+    for episode in episodes:
+        for category in episode.goal_categories:
+            key = goals_key(episode.scene_id, category)
+            goals = episode.goals_of(category)
+            if key in owner:
+                other, other_goals = owner[key]
+                if other_goals != goals:
+                    raise ValueError(
+                        f"episodes {other.episode_id!r} (scene {other.scene_id!r}) and "
+                        f"{episode.episode_id!r} (scene {episode.scene_id!r}) both need "
+                        f"goals_by_category[{key!r}] with different goals; write them to "
+                        "separate files"
+                    )
+                continue
+            owner[key] = (episode, goals)
+            goals_by_key[key] = [_goal_to_habitat(g) for g in goals]
+    ids = category_ids({c for e in episodes for c in e.goal_categories})
+    document = {
+        "episodes": [_episode_to_habitat(e) for e in episodes],
+        "category_to_task_category_id": ids,
+        "category_to_scene_annotation_category_id": dict(ids),
+        "goals_by_category": goals_by_key,
+    }
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    text = json.dumps(document)
+    if path.name.endswith(".gz"):
+        with gzip.open(path, "wt", encoding="utf-8") as f:
+            f.write(text)
+    else:
+        path.write_text(text, encoding="utf-8")
+
+
+def episodes_info(path) -> dict:
+    """``{"episodes": N, "scenes": {scene_id: count}, "categories": {category: count}}``."""
+    episodes = read_episodes(path)
+    return {
+        "episodes": len(episodes),
+        "scenes": dict(Counter(e.scene_id for e in episodes)),
+        "categories": dict(Counter(e.object_category for e in episodes)),
+    }
+
+
+def _episode_files(folder: Path) -> list[Path]:
+    return sorted(p for p in folder.iterdir() if p.name.endswith((".json", ".json.gz")))
+
+
+def _load(path: Path) -> dict:
+    with path.open("rb") as f:
+        gzipped = f.read(2) == b"\x1f\x8b"
+    opener = gzip.open if gzipped else open
+    with opener(path, "rt", encoding="utf-8") as f:
+        return json.load(f)
+
+
+def _field(raw: dict, name: str, episode_id: str):
+    if name not in raw:
+        raise ValueError(f"episode {episode_id!r}: field {name!r} is missing")
+    return raw[name]
+
+
+def _episode_from_habitat(raw: dict, goals_by_key: dict, categories: dict) -> ObjectNavEpisode:
+    episode_id = str(raw.get("episode_id", "?"))
+    scene_id = _field(raw, "scene_id", episode_id)
+    category = _field(raw, "object_category", episode_id)
+    info = dict(raw.get("info") or {})
+    if "geodesic_distance" not in info:
+        raise ValueError(f"episode {episode_id!r}: field 'info.geodesic_distance' is missing")
+    geodesic = float(info.pop("geodesic_distance"))
+    goal_categories = list(info.pop("goal_categories", None) or [category])
+    for c in goal_categories:
+        if categories and c not in categories:
+            raise ValueError(
+                f"episode {episode_id!r}: object_category {c!r} is not one of the file's "
+                f"categories {sorted(categories)}"
+            )
+    if raw.get("goals"):
+        goals = [_goal_from_habitat(g) for g in raw["goals"]]
+    else:
+        goals = []
+        for c in goal_categories:
+            key = goals_key(scene_id, c)
+            if key not in goals_by_key:
+                raise ValueError(
+                    f"episode {episode_id!r}: field 'goals' is empty and goals_by_category has "
+                    f"no key {key!r}"
+                )
+            goals += goals_by_key[key]
+    try:
+        x, y, height = position_from_habitat(_field(raw, "start_position", episode_id))
+        yaw = yaw_from_habitat(_field(raw, "start_rotation", episode_id))
+    except (TypeError, ValueError) as exc:
+        raise ValueError(
+            f"episode {episode_id!r}: bad start_position/start_rotation: {exc}"
+        ) from exc
+    return ObjectNavEpisode(
+        episode_id=episode_id,
+        scene_id=scene_id,
+        start_pose=Pose(x, y, yaw),
+        object_category=category,
+        geodesic_distance=geodesic,
+        goals=goals,
+        info=info,
+        goal_categories=goal_categories,
+        start_height=height,
+        scene_dataset_config=raw.get("scene_dataset_config") or "",
+    )
+
+
+def _episode_to_habitat(episode: ObjectNavEpisode) -> dict:
+    pose = episode.start_pose
+    info = {**episode.info, "geodesic_distance": float(episode.geodesic_distance)}
+    if episode.goal_categories != [episode.object_category]:
+        info["goal_categories"] = list(episode.goal_categories)
+    return {
+        "episode_id": episode.episode_id,
+        "scene_id": episode.scene_id,
+        "scene_dataset_config": episode.scene_dataset_config,
+        "additional_obj_config_paths": [],
+        "start_position": position_to_habitat((pose.x, pose.y, episode.start_height)),
+        "start_rotation": yaw_to_habitat(pose.yaw),
+        "info": info,
+        "goals": [],
+        "start_room": None,
+        "shortest_paths": None,
+        "object_category": episode.object_category,
+    }
+
+
+def _goal_from_habitat(raw: dict) -> GoalInstance:
+    view_points = []
+    for vp in raw.get("view_points") or []:
+        state = vp["agent_state"]
+        x, y, height = position_from_habitat(state["position"])
+        pose = Pose(x, y, yaw_from_habitat(state["rotation"]))
+        view_points.append(ViewPoint(pose, floor_height=height, iou=vp.get("iou")))
+    return GoalInstance(
+        object_id=int(raw["object_id"]),
+        object_category=raw["object_category"],
+        position=position_from_habitat(raw["position"]),
+        view_points=tuple(view_points),
+        object_name=raw.get("object_name") or "",
+    )
+
+
+def _goal_to_habitat(goal: GoalInstance) -> dict:
+    return {
+        "position": position_to_habitat(goal.position),
+        "radius": None,
+        "object_id": int(goal.object_id),
+        "object_name": goal.object_name,
+        "object_name_id": None,
+        "object_category": goal.object_category,
+        "room_id": None,
+        "room_name": None,
+        "view_points": [
+            {
+                "agent_state": {
+                    "position": position_to_habitat((vp.pose.x, vp.pose.y, vp.floor_height)),
+                    "rotation": yaw_to_habitat(vp.pose.yaw),
+                },
+                "iou": vp.iou,
+            }
+            for vp in goal.view_points
+        ],
+    }

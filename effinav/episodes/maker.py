@@ -1,0 +1,251 @@
+"""Making ObjectNav episodes from houses, reproducibly.
+
+An episode starts on a free cell of the house's largest navigable component, facing a random
+direction, and asks for a category whose success region (the free cells within
+``success_distance`` of an instance's footprint) is reachable from there, at a geodesic
+distance inside ``geodesic_band``. Each house draws from its own random stream seeded by
+``(seed, crc32(scene_id))``, so a house's episodes do not change when other houses are added.
+
+A category is usable only if some instance's success region can be reached *inside the room
+the instance stands in*: the success rule is Euclidean, so without this an object sealed off
+behind a wall would still make episodes, won by stopping on the other side of the wall. Once
+usable, every instance's whole success region counts, for L* as for success.
+
+``info`` holds Habitat's ``euclidean_distance`` (here: straight-line distance from the start to
+the nearest goal footprint) and ``closest_goal_object_id`` (the instance nearest by geodesic).
+"""
+
+from __future__ import annotations
+
+import math
+import zlib
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from effinav.episodes.model import GoalInstance, ObjectNavEpisode, ViewPoint
+from effinav.episodes.scenes import generated_scene_id, procthor_scene_id
+from effinav.polygon import distance_to_polygon
+from effinav.sim.categories import GENERIC_CATEGORY, canonical_category
+from effinav.sim.house import House, HouseObject
+from effinav.sim.navgrid import (
+    NavGrid,
+    cells_within,
+    goal_cells,
+    largest_component,
+    navigable_grid,
+    nearest_goal_cell_map,
+)
+from effinav.types import Pose
+
+
+@dataclass
+class _Target:
+    """One category of one house, ready to draw starts from."""
+
+    category: str
+    objects: list[HouseObject]
+    goals: list[GoalInstance]
+    instance_cells: list[np.ndarray]
+    starts: np.ndarray
+    """Flat indices of the cells a start may be drawn from."""
+    distance: np.ndarray
+    nearest: np.ndarray
+
+
+def make_episodes(
+    houses: Iterable[tuple[str, House]],
+    per_house: int,
+    seed: int,
+    geodesic_band: tuple[float, float] = (1.0, 30.0),
+    categories: Sequence[str] | None = None,
+    success_distance: float = 1.0,
+    resolution: float = 0.05,
+    body_radius: float = 0.18,
+    view_points_per_goal: int = 4,
+) -> list[ObjectNavEpisode]:
+    """Up to ``per_house`` episodes for each ``(scene_id, house)``, ids ``"0", "1", ...``.
+
+    ``categories`` limits the goal categories (default: every category in the house but the
+    generic ``"object"``); a house with no usable category gives no episodes. The category of
+    each episode is drawn uniformly among the usable ones, then the start uniformly among its
+    cells in the band.
+    """
+    categories = _goal_categories(categories)
+    low, high = geodesic_band
+    if not 0 <= low <= high:
+        raise ValueError(f"geodesic_band must satisfy 0 <= min <= max, got {geodesic_band}")
+    if per_house < 0:
+        raise ValueError(f"per_house must be >= 0, got {per_house}")
+    episodes: list[ObjectNavEpisode] = []
+    for scene_id, house in houses:
+        rng = np.random.default_rng([int(seed), zlib.crc32(scene_id.encode())])
+        navgrid = navigable_grid(house, resolution, body_radius)
+        reachable = largest_component(navgrid.free)
+        present = house.categories() - {GENERIC_CATEGORY}
+        wanted = sorted(present if categories is None else set(categories))
+        targets = [
+            t for c in wanted
+            if (t := _target(navgrid, reachable, house, c, geodesic_band, success_distance,
+                             view_points_per_goal, rng)) is not None
+        ]
+        for _ in range(per_house if targets else 0):
+            target = targets[int(rng.integers(len(targets)))]
+            episode_id = str(len(episodes))
+            episodes.append(_episode(episode_id, scene_id, navgrid, target, rng))
+    return episodes
+
+
+def make_episodes_for_generated(
+    seeds: int | Iterable[int],
+    per_house: int,
+    seed: int,
+    num_rooms: int | None = None,
+    categories: Sequence[str] | None = None,
+    **options,
+) -> list[ObjectNavEpisode]:
+    """Episodes in procedurally generated houses: ``seeds`` is a count (houses 0..n-1) or the
+    house seeds. Given ``categories`` are required of every house and are the only goals; the
+    generator arguments go into each episode's ``info["generator"]`` so the house can be
+    rebuilt (effinav.episodes.scenes.resolve_scene). ``options`` go to :func:`make_episodes`."""
+    from effinav.sim.procedural import generate_house
+
+    categories = _goal_categories(categories)
+    house_seeds = range(seeds) if isinstance(seeds, int) else [int(s) for s in seeds]
+    generator = {"num_rooms": num_rooms, "required_categories": tuple(categories or ())}
+    houses = ((generated_scene_id(s), generate_house(s, **generator)) for s in house_seeds)
+    episodes = make_episodes(houses, per_house, seed, categories=categories, **options)
+    for episode in episodes:
+        episode.info["generator"] = {**generator, "required_categories": list(categories or ())}
+    return episodes
+
+
+def make_episodes_for_procthor(
+    houses_path,
+    assets_path,
+    per_house: int,
+    seed: int,
+    indices: Iterable[int] | None = None,
+    categories: Sequence[str] | None = None,
+    **options,
+) -> list[ObjectNavEpisode]:
+    """Episodes in the houses of a ProcTHOR file (all, or those at ``indices``), scene ids
+    ``procthor/<file name>/<index>``; the asset database gives the object sizes. ``options``
+    go to :func:`make_episodes`."""
+    from effinav.sim.procthor import (
+        house_from_procthor,
+        load_asset_sizes,
+        load_asset_types,
+        read_procthor_houses,
+    )
+
+    sizes, types = load_asset_sizes(assets_path), load_asset_types(assets_path)
+    wanted = None if indices is None else {int(i) for i in indices}
+    stem = Path(houses_path).name.split(".")[0]
+    found: set[int] = set()
+
+    def houses():
+        for index, data in enumerate(read_procthor_houses(houses_path)):
+            if wanted is None or index in wanted:
+                found.add(index)
+                house = house_from_procthor(data, sizes, f"{stem}-{index}", asset_types=types)
+                yield procthor_scene_id(houses_path, index), house
+
+    episodes = make_episodes(houses(), per_house, seed, categories=categories, **options)
+    missing = sorted((wanted or set()) - found)
+    if missing:
+        raise ValueError(f"{houses_path}: no house at indices {missing} ({len(found)} read)")
+    return episodes
+
+
+def _goal_categories(categories: Sequence[str] | None) -> list[str] | None:
+    """Vocabulary names of the requested categories (aliases accepted), or None for all.
+    Raises ValueError naming an unknown category or the generic one, which is never a goal."""
+    if categories is None:
+        return None
+    names = [canonical_category(c) for c in categories]
+    if GENERIC_CATEGORY in names:
+        raise ValueError(f"category {GENERIC_CATEGORY!r} is not a navigation goal")
+    return list(dict.fromkeys(names))
+
+
+def _target(
+    navgrid: NavGrid, reachable: np.ndarray, house: House, category: str,
+    band: tuple[float, float], success_distance: float, view_points_per_goal: int,
+    rng: np.random.Generator,
+) -> _Target | None:
+    objects = house.objects_of(category)
+    cells = [
+        goal_cells(navgrid, [o.box.footprint()], success_distance) & reachable for o in objects
+    ]
+    in_room = [c & _room_cells(navgrid, house, o) for o, c in zip(objects, cells, strict=True)]
+    if not any(c.any() for c in in_room):
+        return None
+    distance, nearest = nearest_goal_cell_map(
+        reachable, navgrid.spec, np.logical_or.reduce(cells)
+    )
+    starts = np.flatnonzero(reachable & (distance >= band[0]) & (distance <= band[1]))
+    if starts.size == 0:
+        return None
+    goals = [
+        GoalInstance(
+            object_id=int(o.instance_id),
+            object_category=category,
+            position=tuple(float(v) for v in o.box.center),
+            view_points=_view_points(navgrid, r if r.any() else c, o, view_points_per_goal, rng),
+            object_name=f"{category}_{o.instance_id}",
+        )
+        for o, c, r in zip(objects, cells, in_room, strict=True)
+    ]
+    return _Target(category, objects, goals, cells, starts, distance, nearest)
+
+
+def _room_cells(navgrid: NavGrid, house: House, obj: HouseObject) -> np.ndarray:
+    """Cells of the room the object stands in (its room_id, else the room holding its centre;
+    everywhere when it is in no room)."""
+    room = house.room(obj.room_id)
+    if room is None:
+        centre = obj.box.center[:2]
+        room = next((r for r in house.rooms if distance_to_polygon(centre, r.polygon) == 0), None)
+    if room is None:
+        return np.ones(navgrid.spec.shape, dtype=bool)
+    return cells_within(navgrid.spec, room.polygon)
+
+
+def _view_points(
+    navgrid: NavGrid, cells: np.ndarray, obj: HouseObject, count: int, rng: np.random.Generator
+) -> tuple[ViewPoint, ...]:
+    """A few of ``cells`` (reachable cells of the success region, in the object's room where
+    there are any), facing the object."""
+    flat = np.flatnonzero(cells)
+    chosen = np.sort(rng.choice(flat, size=min(count, flat.size), replace=False))
+    rows, cols = np.unravel_index(chosen, cells.shape)
+    xs, ys = navgrid.spec.to_world(rows, cols)
+    cx, cy = obj.box.center[0], obj.box.center[1]
+    return tuple(
+        ViewPoint(Pose(float(x), float(y), math.atan2(cy - y, cx - x)))
+        for x, y in zip(xs, ys, strict=True)
+    )
+
+
+def _episode(
+    episode_id: str, scene_id: str, navgrid: NavGrid, target: _Target, rng: np.random.Generator
+) -> ObjectNavEpisode:
+    cell = int(target.starts[int(rng.integers(target.starts.size))])
+    row, col = np.unravel_index(cell, navgrid.spec.shape)
+    x, y = (float(v) for v in navgrid.spec.to_world(row, col))
+    source = np.unravel_index(int(target.nearest[row, col]), navgrid.spec.shape)
+    closest = next(o for o, c in zip(target.objects, target.instance_cells, strict=True)
+                   if c[source])
+    euclidean = min(float(distance_to_polygon((x, y), o.box.footprint())) for o in target.objects)
+    return ObjectNavEpisode(
+        episode_id=episode_id,
+        scene_id=scene_id,
+        start_pose=Pose(x, y, float(rng.uniform(-math.pi, math.pi))),
+        object_category=target.category,
+        geodesic_distance=float(target.distance[row, col]),
+        goals=list(target.goals),
+        info={"euclidean_distance": euclidean, "closest_goal_object_id": int(closest.instance_id)},
+    )

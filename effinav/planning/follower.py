@@ -1,0 +1,156 @@
+"""Turning a planned path into discrete actions (turn left / right, move forward, stop).
+
+Each step picks a waypoint ``lookahead`` metres further along the path than the point nearest
+the agent, turns until the heading is within half a turn step of it, then drives forward. A
+follower that collides repeatedly or stops making progress along the path is stuck: it turns
+away and steps forward (Habitat has no "back up"), then tells the caller to replan from where
+it ends up. STOP here means "path done"; the agent decides whether that ends the episode.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from effinav.types import Action, Pose, wrap_angle
+
+
+@dataclass
+class FollowerConfig:
+    """How the follower drives."""
+
+    turn_deg: float = 30.0
+    """Angle of one turn action; the follower drives once the heading error is within half."""
+    lookahead: float = 0.5
+    """Arc length in metres from the nearest path point to the waypoint steered at (two
+    forward steps: shorter oscillates, longer cuts corners into the inflation margin)."""
+    goal_tolerance: float = 0.25
+    """Distance in metres to the path's end at which the path is done (one forward step)."""
+    max_collisions: int = 3
+    """Collisions without progress after which the follower is stuck."""
+    no_progress_steps: int = 15
+    """Steps without progress after which the follower is stuck (a 180 degree turn in place
+    takes 6 steps, so this leaves room for turning)."""
+    progress_epsilon: float = 0.05
+    """Metres the remaining path length must shrink by to count as progress."""
+    recovery_turns: int = 3
+    """Turns (in one direction, alternating between recoveries) before the recovery step."""
+
+
+@dataclass(frozen=True)
+class FollowerStep:
+    """One decision of the follower, with what it was aiming at and why."""
+
+    action: Action
+    mode: str
+    """"turn", "forward", "arrived" or "recover"."""
+    reason: str
+    waypoint: tuple[float, float] | None
+    replan: bool = False
+    """True on the last recovery action: replan from the pose it leads to."""
+
+
+class PathFollower:
+    """Stateful follower of one path at a time (``set_path`` starts over)."""
+
+    def __init__(self, config: FollowerConfig | None = None):
+        self.config = config or FollowerConfig()
+        self._path = np.empty((0, 2))
+        self._arc = np.empty(0)
+        self._index = 0
+        self._best_remaining = math.inf
+        self._idle_steps = 0
+        self._collisions = 0
+        self._recovery: list[Action] = []
+        self._recovery_reason = ""
+        self._recover_left = True
+
+    def set_path(self, path_xy: np.ndarray) -> None:
+        """Follow the world points ``path_xy`` (N x 2, e.g. ``PlannedPath.xy``)."""
+        path = np.asarray(path_xy, dtype=np.float64).reshape(-1, 2)
+        if len(path) == 0:
+            raise ValueError("cannot follow an empty path")
+        self._path = path
+        steps = np.linalg.norm(np.diff(path, axis=0), axis=1)
+        self._arc = np.concatenate([[0.0], np.cumsum(steps)])
+        self._index = 0
+        self._best_remaining = math.inf
+        self._idle_steps = 0
+        self._collisions = 0
+        self._recovery = []
+
+    @property
+    def remaining_xy(self) -> np.ndarray:
+        """The part of the path not yet passed (check it with ``path_blocked``)."""
+        return self._path[self._index :]
+
+    def step(self, pose: Pose, collided: bool = False) -> FollowerStep:
+        """The next action from the current pose; ``collided`` is the last observation's flag."""
+        if len(self._path) == 0:
+            raise RuntimeError("PathFollower.step called before set_path")
+        if self._recovery:
+            return self._recover_step()
+        cfg = self.config
+        here = np.array([pose.x, pose.y])
+        self._advance(here)
+        end = self._path[-1]
+        if np.linalg.norm(end - here) <= cfg.goal_tolerance:
+            return FollowerStep(Action.STOP, "arrived", "path done", (float(end[0]),
+                                                                      float(end[1])))
+        stuck = self._stuck_reason(here, collided)
+        if stuck:
+            return self._start_recovery(stuck)
+        target_arc = self._arc[self._index] + cfg.lookahead
+        j = min(int(np.searchsorted(self._arc, target_arc)), len(self._path) - 1)
+        waypoint = (float(self._path[j, 0]), float(self._path[j, 1]))
+        bearing = math.atan2(waypoint[1] - pose.y, waypoint[0] - pose.x)
+        error = wrap_angle(bearing - pose.yaw)
+        if abs(error) > math.radians(cfg.turn_deg) / 2 + 1e-9:
+            action = Action.TURN_LEFT if error > 0 else Action.TURN_RIGHT
+            return FollowerStep(action, "turn", f"heading error {math.degrees(error):.0f} deg",
+                                waypoint)
+        return FollowerStep(Action.MOVE_FORWARD, "forward", "heading on waypoint", waypoint)
+
+    def _advance(self, here: np.ndarray) -> None:
+        """Move the progress index to the nearest path point within reach along the path
+        (a window, so a path doubling back behind a thin wall cannot make it jump)."""
+        window_end = np.searchsorted(self._arc, self._arc[self._index] + 2 * self.config.lookahead,
+                                     side="right")
+        window = self._path[self._index : max(window_end, self._index + 1)]
+        self._index += int(np.argmin(np.linalg.norm(window - here, axis=1)))
+
+    def _stuck_reason(self, here: np.ndarray, collided: bool) -> str:
+        cfg = self.config
+        remaining = self._arc[-1] - self._arc[self._index] + float(
+            np.linalg.norm(self._path[self._index] - here)
+        )
+        if remaining < self._best_remaining - cfg.progress_epsilon:
+            self._best_remaining = remaining
+            self._idle_steps = 0
+            self._collisions = 0
+        else:
+            self._idle_steps += 1
+        self._collisions += int(collided)
+        if self._collisions >= cfg.max_collisions:
+            return f"{self._collisions} collisions without progress"
+        if self._idle_steps >= cfg.no_progress_steps:
+            return f"no progress for {self._idle_steps} steps"
+        return ""
+
+    def _start_recovery(self, reason: str) -> FollowerStep:
+        turn = Action.TURN_LEFT if self._recover_left else Action.TURN_RIGHT
+        self._recover_left = not self._recover_left
+        self._recovery = [turn] * self.config.recovery_turns + [Action.MOVE_FORWARD]
+        self._recovery_reason = f"stuck: {reason}"
+        return self._recover_step()
+
+    def _recover_step(self) -> FollowerStep:
+        action = self._recovery.pop(0)
+        done = not self._recovery
+        if done:
+            self._best_remaining = math.inf
+            self._idle_steps = 0
+            self._collisions = 0
+        return FollowerStep(action, "recover", self._recovery_reason, None, replan=done)
