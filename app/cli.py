@@ -12,8 +12,13 @@ import importlib
 import sys
 
 from effinav.config import ConfigError
+from effinav.episodes.scenes import SceneUnavailableError
+from effinav.vlm.prompts import PromptError
 
-COMMANDS = ["demo", "run", "episodes", "bench", "config"]
+USER_ERRORS = (ConfigError, FileNotFoundError, ValueError, SceneUnavailableError, PromptError)
+"""Errors that mean "fix your input", printed as one line instead of a traceback."""
+
+COMMANDS = ["demo", "run", "episodes", "bench", "config", "inspect", "compare", "replay"]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -36,7 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.handler(args) or 0)
-    except (ConfigError, FileNotFoundError, ValueError) as exc:
+    except USER_ERRORS as exc:
         print(f"effinav {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

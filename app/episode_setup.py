@@ -45,6 +45,13 @@ class EpisodeSetup:
     episode: ObjectNavEpisode
     env: SimEnv
 
+    def room_lookup(self, x: float, y: float) -> str | None:
+        """Ground truth for the oracle stand-in: the room type at (x, y)."""
+        from effinav.envs.sim_env import room_at
+
+        room = room_at(self.house, x, y)
+        return room.room_type if room is not None else None
+
     @property
     def recording_name(self) -> str:
         return f"{self.episode.scene_id}-{self.episode.episode_id}"

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from effinav.agents.effinav_agent import EffiNavConfig
 from effinav.agents.exploring import AgentConfig
 from effinav.perception.gt_detector import GroundTruthDetectorConfig
 from effinav.sim.config import SimConfig
@@ -30,5 +31,7 @@ class RunConfig:
     """Step limit and success rule."""
     agent: AgentConfig = field(default_factory=AgentConfig)
     """Map, spin, exploration and stopping rules shared by the map-building agents."""
+    effinav: EffiNavConfig = field(default_factory=EffiNavConfig)
+    """The VLM decision loop: candidate regions, pruning, modules a-c."""
     gt_detector: GroundTruthDetectorConfig = field(default_factory=GroundTruthDetectorConfig)
     """The simulator's ground-truth detector and its error rates."""

@@ -113,7 +113,7 @@ def test_wrong_images_are_a_caller_error(images):
 
 def test_factory_names_and_registry(monkeypatch):
     assert {"openai", "replay", "transformers"} <= set(available_backends())
-    with pytest.raises(ValueError, match="unknown VLM backend 'nope'.*openai, replay"):
+    with pytest.raises(ValueError, match="unknown VLM backend 'nope'.*openai, oracle, replay"):
         make_vlm("nope")
     monkeypatch.setattr("effinav.vlm.factory._BACKENDS", dict(_BACKENDS))
     register_backend("scripted", lambda arg, **kw: ScriptedVLM([arg]))

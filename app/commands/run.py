@@ -6,6 +6,7 @@ import json
 import sys
 
 from app.agent_setup import add_agent_args, build_agent
+from app.blueprint import episode_blueprint
 from app.commands.common import add_config_args, add_parser
 from app.episode_setup import add_episode_args, build_episode
 from app.logger import EpisodeLogger
@@ -46,10 +47,11 @@ def main(args) -> int:
 def run_from_args(args, config: RunConfig, run_name: str):
     """Build the episode and the agent from ``args``, run it, record it; shared with demo."""
     setup = build_episode(args, config)
-    agent = build_agent(args, config)
+    agent = build_agent(args, config, room_lookup=setup.room_lookup)
     episode = setup.episode
     sinks = SinkOptions.from_args(args, default_name=f"{run_name}-{setup.recording_name}")
-    stream = open_recording(f"{run_name}/{episode.scene_id}/{episode.episode_id}", sinks)
+    stream = open_recording(f"{run_name}/{episode.scene_id}/{episode.episode_id}", sinks,
+                            blueprint=episode_blueprint())
     from effinav.sim.categories import CATEGORIES
 
     logger = EpisodeLogger(stream, category_names=list(CATEGORIES))

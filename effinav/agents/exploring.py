@@ -9,6 +9,7 @@ modules a-c).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -21,7 +22,7 @@ from effinav.mapping.frontiers import find_frontiers, nearest_frontier
 from effinav.mapping.topdown import TopDownMap
 from effinav.perception.goal_region import goal_points
 from effinav.planning.follower import FollowerConfig
-from effinav.planning.plan import traversable
+from effinav.planning.freespace import inflate
 from effinav.trace import MapLayers, StepTrace
 from effinav.types import Action, Observation
 
@@ -59,11 +60,21 @@ class AgentConfig:
     """Frontier clusters smaller than this many cells are ignored."""
     frontier_reach: float = 0.3
     """Distance to a frontier cell at which it counts as reached, metres."""
-    max_idle_decisions: int = 3
-    """Stop after this many consecutive steps with no reachable target at all (the agent has
-    explored all the space it can reach)."""
+    max_idle_decisions: int = 12
+    """Stop after this many consecutive steps with no reachable target at all, turning in
+    place meanwhile (12 x 30 degrees: one more look all round before concluding that all
+    reachable space is explored)."""
     map: MapConfig = field(default_factory=MapConfig)
     """The agent's top-down map."""
+
+
+def plannable(topdown: TopDownMap, radius: float) -> np.ndarray:
+    """Cells the planner may route the robot's centre through: off the inflated obstacles and
+    either seen free or not yet seen at all. Planning through unknown space is what lets a
+    region projected 5 m away, beyond what the depth camera has measured, be a destination;
+    the navigator replans as soon as a newly seen obstacle cuts the path (DESIGN.md step 8)."""
+    blocked = inflate(topdown.obstacle, radius, topdown.config.resolution)
+    return ~blocked & (topdown.free | ~topdown.explored)
 
 
 class ExploringAgent(Agent):
@@ -100,10 +111,9 @@ class ExploringAgent(Agent):
         trace = StepTrace()
         t0 = time.perf_counter()
         if self.map is None:
-            self.map = TopDownMap(self.config.map, center_xy=(observation.pose.x,
-                                                               observation.pose.y))
+            self.map = TopDownMap(self.config.map)
         self.map.update(observation)
-        free = traversable(self.map, self.config.body_radius + self.config.clearance)
+        free = plannable(self.map, self.config.body_radius + self.config.clearance)
         trace.timings_ms["map"] = (time.perf_counter() - t0) * 1000.0
         if observation.collided:
             trace.event("collision", "the last move was blocked", "INFO")
@@ -168,14 +178,26 @@ class ExploringAgent(Agent):
         return self.nearest_frontier_target(observation, free, trace)
 
     def nearest_frontier_target(self, observation, free, trace) -> ExplorationTarget | None:
-        frontiers = find_frontiers(self.map.explored, free, self.config.frontier_min_size)
+        """The frontier nearest by path, ignoring frontier cells the agent already stands
+        at: those stay frontiers until the camera looks their way, and choosing one again
+        would be "arrived" at once, forever."""
+        frontiers = find_frontiers(self.map.explored, free, self.map.obstacle,
+                                   min_size=self.config.frontier_min_size)
         self._frontiers = frontiers
-        start = self.map.spec.to_cell(observation.pose.x, observation.pose.y)
-        best = nearest_frontier(frontiers, free, (int(start[0]), int(start[1])))
+        spec = self.map.spec
+        start = spec.to_cell(observation.pose.x, observation.pose.y)
+        start = (int(start[0]), int(start[1]))
+        near = 2 * self.config.frontier_reach / spec.resolution
+        far_enough = []
+        for frontier in frontiers:
+            keep = np.hypot(*(frontier.cells - np.array(start)).T) > near
+            if keep.any():
+                far_enough.append(dataclasses.replace(frontier, cells=frontier.cells[keep]))
+        best = nearest_frontier(far_enough, free, start)
         if best is None:
             return None
-        x, y = self.map.spec.to_world(best.cell[0], best.cell[1])
-        distance = best.distance * self.map.spec.resolution
+        x, y = spec.to_world(best.cell[0], best.cell[1])
+        distance = best.distance * spec.resolution
         return ExplorationTarget(np.array([[x, y]]), self.config.frontier_reach, "frontier",
                                  f"nearest frontier, {distance:.1f} m away by path")
 

@@ -1,9 +1,9 @@
 """Build a VLM from the CLI's ``--vlm NAME[:ARG]`` plus ``--vlm-url/--vlm-model/--vlm-timeout``.
 
-Backends register a builder under a name, so a module outside this folder (the ground-truth
-oracle, a robot-side service) adds itself with :func:`register_backend` without this file
-knowing about it. A builder is called as ``builder(arg, url=..., model=..., timeout=..., **kw)``
-where ``arg`` is the text after the colon (or None) and returns a :class:`VLM`.
+Backends register a builder under a name, so a module outside this folder (a robot-side
+service, say) adds itself with :func:`register_backend` without this file knowing about it.
+A builder is called as ``builder(arg, url=..., model=..., timeout=..., **kw)`` where ``arg``
+is the text after the colon (or None) and returns a :class:`VLM`.
 """
 
 from __future__ import annotations
@@ -39,7 +39,8 @@ def make_vlm(
     timeout: float | None = None,
     **kw: object,
 ) -> VLM:
-    """The VLM ``spec`` names: ``openai``, ``transformers``, ``replay:FILE`` or a registered one.
+    """The VLM ``spec`` names: ``openai``, ``transformers``, ``replay:FILE``,
+    ``oracle[:ERROR_RATE]`` or a registered one.
 
     For ``openai`` and ``transformers`` an ARG after the colon is the model (the same as
     ``model``); ``timeout`` None keeps the backend's default; ``kw`` goes to the builder.
@@ -79,6 +80,23 @@ def _build_replay(arg, url, model, timeout, **kw) -> VLM:
     return ReplayVLM(arg, **kw)
 
 
+def _build_oracle(arg, url, model, timeout, **kw) -> VLM:
+    """``--vlm oracle[:ERROR_RATE]``, the ground-truth stand-in; imported on use, since it
+    pulls in the simulator's vocabulary and perception code that real backends never need."""
+    from effinav.vlm.oracle import OracleVLM
+
+    if arg:
+        try:
+            kw["error_rate"] = float(arg)
+        except ValueError:
+            raise ValueError(
+                f"--vlm oracle:{arg}: the text after the colon is the error rate, a number in "
+                "[0, 1] (e.g. oracle:0.1)"
+            ) from None
+    return OracleVLM(**kw)
+
+
 register_backend("openai", _build_openai)
 register_backend("transformers", _build_transformers)
 register_backend("replay", _build_replay)
+register_backend("oracle", _build_oracle)

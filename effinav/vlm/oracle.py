@@ -1,0 +1,352 @@
+"""The oracle: an offline STAND-IN for the VLM, answering from simulator ground truth.
+
+It lets the whole EffiNav decision loop (ask, summarise, parse, retry, check, fall back) run
+where no model is available: in tests, CI and quick simulator runs. It answers the same
+prompts a real VLM gets, in the same free-text style, but its judgement comes from
+ground truth plus the common-sense priors of :mod:`effinav.sim.categories`, not from the
+pixels it is sent. It never reads where the goal is: only what is visible in the image
+(the semantic labels), the room types a region leads into, and the agent's own map.
+Its numbers say how well the decision loop works with a sensible decision maker, never how
+well a VLM would do.
+
+The side channel
+    ``ask(images, prompt)`` carries only pixels and text, so before every question with
+    images the agent hands the oracle an :class:`OracleContext` through ``observe``; real
+    backends have no ``observe`` and the agent guards the call. ``offered`` says which
+    regions the image shows as 1..K, in that order (after pruning or a rejection the agent
+    renumbers), and ``checking`` which region the check image paints::
+
+        context = OracleContext(goal, observation, regions, projected, map=layers)
+        if hasattr(vlm, "observe"):
+            vlm.observe(dataclasses.replace(context, offered=remaining))
+        ego = ask_choice(vlm, [draw_numbered(rgb, shown)], goal, len(remaining))
+        chosen = remaining[ego.parsed - 1]
+        if hasattr(vlm, "observe"):
+            vlm.observe(dataclasses.replace(context, offered=remaining, checking=chosen))
+        check = ask_yes_no(vlm, [check_image], goal)
+
+    The text-only summary questions need no context: the oracle recognises its own previous
+    answer quoted in the summary prompt and replies with the bare number or yes / no.
+
+How it decides
+    *Ego select* scores each offered region: the goal visible in or just around it (decisive),
+    the prior P(goal | room type) of the room it leads into (ground truth from ``room_lookup``
+    when the simulator gives one, else guessed from the objects visible around it), objects
+    that usually stand near the goal, and the share of its projection outside explored space.
+    The best score wins, ties going to the larger region. *Global check* says yes unless the
+    painted region lies mostly inside explored space (and the goal is not visible there).
+    With ``error_rate`` p, each image question is answered wrongly with probability p: another
+    region picked at random, or the verdict flipped (seeded, so runs repeat).
+"""
+
+from __future__ import annotations
+
+import re
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from effinav.perception.candidates import CandidateRegions, depth_at, explored_depth
+from effinav.sim.categories import (
+    CATEGORIES,
+    GENERIC_CATEGORY,
+    canonical_category,
+    co_occurring,
+    likely_rooms,
+    room_type,
+)
+from effinav.trace import MapLayers
+from effinav.types import Observation
+from effinav.vlm.base import VLM, VLMError
+
+GOAL_WEIGHT = 10.0
+"""Score of a region with the goal itself in view: outweighs every hint together."""
+ROOM_WEIGHT = 4.0
+"""Times P(goal | room type the region leads into)."""
+COMPANION_WEIGHT = 1.5
+"""Per visible object that usually stands near the goal (at most MAX_COMPANIONS count)."""
+MAX_COMPANIONS = 2
+NOVELTY_WEIGHT = 2.0
+"""Times the share of the region's projection that is not deep inside explored space."""
+REVISIT_DEPTH_M = 0.5
+"""A projected point deeper than this inside the explored area is a revisit."""
+MIN_PIXEL_FRACTION = 0.0005
+"""Fewest pixels of a category (as a share of the image) for it to count as visible."""
+RING_FRACTION = 0.04
+"""Pixels "around" a region: within this share of the image width of it."""
+ROOM_SAMPLES = 32
+"""Projected points per region sent to ``room_lookup``."""
+LIKELY_PRIOR = 0.5
+"""A room type with at least this P(goal | room) is worth saying so in the answer."""
+NEW_SHARE = 0.5
+"""A region with at least this share of its projection new leads to unexplored space."""
+
+_CHECK_PROMPT = re.compile(r"yes or no|top-down|colou?red area", re.IGNORECASE)
+_DETECT_PROMPT = re.compile(r"bbox", re.IGNORECASE)
+
+
+@dataclass
+class OracleContext:
+    """What the oracle may know about the next question with images (see the module)."""
+
+    goal: str
+    """The goal category the agent is looking for (any alias of effinav.sim.categories)."""
+    observation: Observation
+    """The current frame; its ``semantic`` ground truth must be set (simulators only)."""
+    regions: CandidateRegions
+    """The candidate regions of ``observation``, with their own numbers (ids)."""
+    projected: dict[int, np.ndarray]
+    """Region id -> N x 2 world (x, y) points of its projection (``project_regions``)."""
+    map: MapLayers | None = None
+    """The agent's map now; without it no region counts as explored."""
+    offered: list[int] | None = None
+    """The region ids the ego image numbers 1..K, in that order; None: all, as numbered."""
+    checking: int | None = None
+    """For the global check: the id of the region painted in the check image."""
+    room_lookup: Callable[[float, float], str | None] | None = None
+    """Ground truth: the room type at a world (x, y), None outside every room. Only a
+    simulator knows it (for SimEnv: ``room_at(env.house, x, y)``'s ``room_type``); without it
+    the room a region leads into is guessed from the objects around it."""
+
+    @property
+    def options(self) -> list[int]:
+        """The region ids shown as 1..K."""
+        return list(self.regions.ids if self.offered is None else self.offered)
+
+
+@dataclass
+class _Evidence:
+    """What the oracle found out about one region."""
+
+    region: int
+    area: int
+    goal_visible: bool
+    companions: list[str]
+    room: str | None
+    prior: float
+    novelty: float
+
+    @property
+    def score(self) -> float:
+        return (GOAL_WEIGHT * self.goal_visible + ROOM_WEIGHT * self.prior
+                + COMPANION_WEIGHT * min(len(self.companions), MAX_COMPANIONS)
+                + NOVELTY_WEIGHT * self.novelty)
+
+
+class OracleVLM(VLM):
+    """A stand-in VLM that answers ego-select, global-check and summary questions from
+    ground truth (see the module docstring). ``error_rate`` in [0, 1] makes it err."""
+
+    name = "oracle"
+    is_stand_in = True
+    """Its answers come from simulator ground truth, not from a model."""
+
+    def __init__(self, error_rate: float = 0.0, seed: int = 0,
+                 room_lookup: Callable[[float, float], str | None] | None = None) -> None:
+        super().__init__(timeout_s=None, max_retries=0)
+        self.room_lookup = room_lookup
+        """Ground-truth room type at (x, y) from the simulator, used when a context gives
+        none (the app sets it from the house; the agent never sees the house)."""
+        if not 0.0 <= error_rate <= 1.0:
+            raise ValueError(f"oracle error_rate must be in [0, 1], got {error_rate}")
+        self.error_rate = error_rate
+        self.seed = seed
+        self._rng = np.random.default_rng(seed)
+        self._context: OracleContext | None = None
+        self._last: tuple[str, str] | None = None
+        """(free-text answer, its bare summary) of the last question with images."""
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(stand-in, error_rate={self.error_rate}, seed={self.seed})"
+
+    def observe(self, context: OracleContext) -> None:
+        """Set what the next question with images is about (replaces the previous context)."""
+        self._context = context
+
+    def _answer(self, images: list[np.ndarray], prompt: str) -> str:
+        if not images:
+            return self._summarise(prompt)
+        if _DETECT_PROMPT.search(prompt):
+            raise VLMError("the oracle stand-in does not answer detection questions; use the "
+                           "ground-truth detector in the simulator")
+        context = self._require_context()
+        erred = self.error_rate > 0 and self._rng.random() < self.error_rate
+        if _CHECK_PROMPT.search(prompt):
+            text, summary = self._check(context, erred)
+        else:
+            text, summary = self._select(context, erred)
+        self._last = (text, summary)
+        return text
+
+    # -- questions ------------------------------------------------------------------------
+    def _select(self, context: OracleContext, erred: bool) -> tuple[str, str]:
+        """Module a: the best-scoring region, or a random other one when erring. Answers
+        name the number the image shows, not the region id."""
+        options = context.options
+        if not options:
+            raise VLMError("the oracle stand-in was asked to choose an area, but the context "
+                           "offers none")
+        depth = _map_depth(context.map)
+        evidence = [self._evidence(context, region, depth) for region in options]
+        best = max(evidence, key=lambda e: (e.score, e.area))
+        others = [e for e in evidence if e is not best]
+        if erred and others:
+            best = others[int(self._rng.integers(len(others)))]
+        number = options.index(best.region) + 1
+        return _select_text(best, number, _display(context.goal)), str(number)
+
+    def _check(self, context: OracleContext, erred: bool) -> tuple[str, str]:
+        """Module b: yes unless the painted region mostly revisits explored space."""
+        region = context.checking
+        if region is None or region not in context.regions.ids:
+            raise VLMError(
+                "the oracle stand-in was asked the global check, but OracleContext.checking "
+                f"is {region!r}; set it to the id of the region painted green (one of "
+                f"{context.regions.ids})"
+            )
+        evidence = self._evidence(context, region, _map_depth(context.map))
+        good = evidence.goal_visible or evidence.novelty >= NEW_SHARE
+        if erred:
+            good = not good
+        return _check_text(evidence, good, _display(context.goal)), "yes" if good else "no"
+
+    def _summarise(self, prompt: str) -> str:
+        """A text-only question: the summary of the oracle's own last answer."""
+        if self._last is None or self._last[0] not in prompt:
+            raise VLMError("the oracle stand-in only summarises its own last answer, which this "
+                           "text-only prompt does not quote")
+        return self._last[1]
+
+    def _require_context(self) -> OracleContext:
+        context = self._context
+        if context is None:
+            raise VLMError("the oracle stand-in needs observe(OracleContext(...)) before each "
+                           "question with images; it cannot judge from pixels")
+        semantic = context.observation.semantic
+        if semantic is None:
+            raise VLMError("the oracle stand-in needs the simulator's semantic ground truth; "
+                           "this observation has none (use a real VLM on real data)")
+        if semantic.shape != context.regions.labels.shape:
+            raise VLMError(f"the candidate labels {context.regions.labels.shape} do not match "
+                           f"the semantic image {semantic.shape}")
+        return context
+
+    # -- evidence -------------------------------------------------------------------------
+    def _evidence(self, context: OracleContext, region: int,
+                  depth: np.ndarray | None) -> _Evidence:
+        goal = canonical_category(context.goal)
+        semantic = context.observation.semantic
+        visible = _visible_categories(semantic, _around(context.regions, region))
+        companions = [c for c in co_occurring(goal) if c in visible]
+        points = np.asarray(context.projected.get(region, ()), dtype=np.float64).reshape(-1, 2)
+        lookup = context.room_lookup or self.room_lookup
+        room = _room_of(points, lookup) if lookup else None
+        if room is None:
+            room = _room_from_objects(visible)
+        prior = dict(likely_rooms(goal)).get(room, 0.0) if room else 0.0
+        area = int(np.count_nonzero(context.regions.labels == region))
+        return _Evidence(region, area, goal in visible, companions, room, prior,
+                         _novelty(points, context.map, depth))
+
+
+def _around(regions: CandidateRegions, region: int) -> tuple[tuple[slice, slice], np.ndarray]:
+    """The pixels in and around a region: a window of the image and a bool mask in it (the
+    region grown by RING_FRACTION of the image width; a square grows fast and is no worse)."""
+    height, width = regions.labels.shape
+    radius = max(1, round(RING_FRACTION * width))
+    x0, y0, x1, y1 = next(c.box for c in regions.regions if c.id == region)
+    window = (slice(max(y0 - radius, 0), min(y1 + radius, height)),
+              slice(max(x0 - radius, 0), min(x1 + radius, width)))
+    mask = (regions.labels[window] == region).astype(np.uint8)
+    kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (2 * radius + 1, 2 * radius + 1))
+    return window, cv2.dilate(mask, kernel).astype(bool)
+
+
+def _visible_categories(semantic: np.ndarray, where) -> set[str]:
+    """Categories with enough pixels in ``where`` (a window and a mask in it, see
+    :func:`_around`) of the semantic image (-1 for none)."""
+    window, mask = where
+    labels = semantic[window][mask]
+    counts = np.bincount(labels + 1, minlength=len(CATEGORIES) + 1)[1:]
+    least = max(1, round(MIN_PIXEL_FRACTION * semantic.size))
+    return {CATEGORIES[i] for i in np.flatnonzero(counts >= least)}
+
+
+def _room_of(points: np.ndarray, lookup: Callable[[float, float], str | None]) -> str | None:
+    """The most common room type under (a sample of) the points, None if none is in a room."""
+    if len(points) == 0:
+        return None
+    picks = np.linspace(0, len(points) - 1, min(len(points), ROOM_SAMPLES)).astype(int)
+    rooms = [lookup(float(x), float(y)) for x, y in points[picks]]
+    counts = Counter(room_type(r) for r in rooms if r)
+    return counts.most_common(1)[0][0] if counts else None
+
+
+def _room_from_objects(visible: set[str]) -> str | None:
+    """The room type the visible objects suggest most (sum of P(object | room)), if any."""
+    scores: Counter[str] = Counter()
+    for category in visible - {GENERIC_CATEGORY}:
+        for room, p in likely_rooms(category):
+            scores[room] += p
+    return scores.most_common(1)[0][0] if scores else None
+
+
+def _map_depth(map_layers: MapLayers | None) -> np.ndarray | None:
+    """The explored depth of the map (once per question), None without a map."""
+    if map_layers is None:
+        return None
+    return explored_depth(map_layers.explored, map_layers.spec.resolution)
+
+
+def _novelty(points: np.ndarray, map_layers: MapLayers | None,
+             depth: np.ndarray | None) -> float:
+    """Share of the points not deeper than REVISIT_DEPTH_M inside the explored area, given
+    the map and its :func:`_map_depth` (all of them without a map; none without points)."""
+    if map_layers is None or depth is None:
+        return 1.0
+    if len(points) == 0:
+        return 0.0
+    return float(np.mean(depth_at(depth, map_layers.spec, points) <= REVISIT_DEPTH_M))
+
+
+def _display(category: str) -> str:
+    return canonical_category(category).replace("_", " ")
+
+
+def _select_text(e: _Evidence, k: int, goal: str) -> str:
+    """A VLM-like reason for choosing region ``e``, shown as number ``k``; it mentions no
+    other number, so the summary has one answer to find."""
+    if e.goal_visible:
+        return f"I can see a {goal} in area {k}, so I would choose {k}."
+    clauses = []
+    if e.room:
+        likely = f", where a {goal} is often found," if e.prior >= LIKELY_PRIOR else ""
+        clauses.append(f"leads into what looks like a {e.room}{likely}")
+    if e.novelty >= NEW_SHARE:
+        clauses.append("opens onto space the robot has not explored yet")
+    companion = f"a {e.companions[0]}, which is usually near a {goal}" if e.companions else ""
+    if clauses:
+        text = f"Area {k} " + " and ".join(clauses).rstrip(",")
+        if companion:
+            text += f"; I can also see {companion}"
+    elif companion:
+        text = f"Area {k} shows {companion}"
+    else:
+        text = f"I see no clear sign of a {goal}, but area {k} looks the most open"
+    return f"{text}, so I would choose {k}."
+
+
+def _check_text(e: _Evidence, good: bool, goal: str) -> str:
+    if not good:
+        return ("No. The green area lies mostly inside space the robot has already explored, "
+                f"so going there would only revisit it instead of finding the {goal}.")
+    if e.goal_visible:
+        return f"Yes. The green area leads to where the {goal} is, so it is a good option."
+    towards = ""
+    if e.room and e.prior >= LIKELY_PRIOR:
+        towards = f", towards what looks like a {e.room}, where a {goal} is often found"
+    return (f"Yes. The green area reaches past the explored floor into unexplored "
+            f"space{towards}, so it is a good option to find the {goal}.")

@@ -1,0 +1,104 @@
+"""The effinav command end to end: real subprocesses, real files, real recordings."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from tests.conftest import PROJECT_ROOT, shared_path
+
+SUMMARY_KEYS = {"success", "spl", "steps", "path_length", "geodesic_distance", "collisions",
+                "recording"}
+
+
+def effinav(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "app.cli", *args], cwd=PROJECT_ROOT,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.mark.parametrize("command", ["demo", "run", "episodes", "bench", "config"])
+def test_every_subcommand_has_help_with_an_example(command):
+    result = effinav(command, "--help")
+    assert result.returncode == 0, result.stderr
+    assert "example:" in result.stdout and "effinav" in result.stdout
+
+
+def test_run_frontier_prints_one_line_json_summary(tmp_path):
+    out = tmp_path / "run.rrd"
+    result = effinav("run", "--env", "sim", "--agent", "frontier", "--goal", "bed", "--seed", "3",
+                     "--max-steps", "120", "--json", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.strip().splitlines()
+    assert len(lines) == 1
+    summary = json.loads(lines[0])
+    assert SUMMARY_KEYS <= set(summary)
+    assert summary["recording"] == str(out) and out.stat().st_size > 10_000
+    assert 0 < summary["steps"] <= 120
+    assert summary["geodesic_distance"] > 0
+    assert summary["success"] is True and 0 < summary["spl"] <= 1
+
+
+def test_run_procthor_house(tmp_path):
+    houses = shared_path("procthor", "houses-train.jsonl.gz")
+    assets = shared_path("procthor", "asset-database.json")
+    result = effinav("run", "--env", "procthor", "--houses", str(houses), "--assets", str(assets),
+                     "--house-index", "0", "--agent", "frontier", "--goal", "bed",
+                     "--max-steps", "30", "--json", "--out", str(tmp_path / "p.rrd"))
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    assert summary["scene_id"] == "procthor/houses-train.jsonl.gz/0"
+    assert summary["steps"] <= 30
+
+
+def test_episodes_make_info_and_run_stored_episode(tmp_path):
+    path = tmp_path / "eps.json.gz"
+    made = effinav("episodes", "make", "--generated", "2", "--per-house", "2", "--seed", "5",
+                   "--out", str(path))
+    assert made.returncode == 0, made.stderr
+    info = json.loads(effinav("episodes", "info", str(path), "--json").stdout)
+    assert info["episodes"] == 4 and sum(info["scenes"].values()) == 4
+    assert sum(info["categories"].values()) == 4
+    result = effinav("run", "--episodes", str(path), "--episode-id", "1", "--agent", "random",
+                     "--max-steps", "5", "--json", "--out", str(tmp_path / "e.rrd"))
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["episode_id"] == "1"
+
+
+def test_habitat_info_reads_real_val_mini():
+    split = shared_path("habitat", "objectnav_hm3d_v2_val_mini", "val_mini.json.gz")
+    info = json.loads(effinav("episodes", "info", str(split), "--json").stdout)
+    assert info["episodes"] == 30 and len(info["scenes"]) == 2
+
+
+def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
+    split = shared_path("habitat", "objectnav_hm3d_v2_val_mini", "val_mini.json.gz")
+    result = effinav("run", "--episodes", str(split), "--max-steps", "5",
+                     "--out", str(tmp_path / "h.rrd"))
+    assert result.returncode == 2
+    assert "mesh is not" in result.stderr and "Traceback" not in result.stderr
+
+
+@pytest.mark.parametrize("args, words", [
+    (["run", "--goal", "unicorn"], "unknown category"),
+    (["run", "--set", "sim.nope=1"], "unknown config key 'sim.nope'"),
+    (["run", "--set", "sim.width=0", "--max-steps", "2"], "width"),
+    (["episodes", "info", "/nonexistent.json.gz"], "nonexistent"),
+])
+def test_bad_input_is_one_clear_line(args, words, tmp_path):
+    result = effinav(*args, "--out", str(tmp_path / "x.rrd")) if args[0] == "run" \
+        else effinav(*args)
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert words in result.stderr.lower() or words in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_config_set_and_file_resolve(tmp_path):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("sim:\n  hfov_deg: 79\nepisode:\n  max_steps: 42\n")
+    result = effinav("config", "--config", str(cfg), "--set", "sim.width=320", "--json")
+    data = json.loads(result.stdout)
+    assert data["sim"]["hfov_deg"] == 79 and data["sim"]["width"] == 320
+    assert data["episode"]["max_steps"] == 42

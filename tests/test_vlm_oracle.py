@@ -1,0 +1,177 @@
+"""The oracle stand-in VLM: its choices, its verdicts, the side channel and the factory."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from sim_fixtures import enclosing_walls, rect
+
+from effinav.envs.sim_env import SimEnv
+from effinav.grid import GridSpec
+from effinav.mapping.topdown import TopDownMap
+from effinav.perception.candidates import draw_numbered, find_candidates, project_regions
+from effinav.perception.check_image import render_check_image
+from effinav.sim.categories import category_index
+from effinav.sim.config import SimConfig
+from effinav.sim.house import Box, House, HouseObject, Room, Wall
+from effinav.trace import MapLayers
+from effinav.types import CameraIntrinsics, Observation, Pose
+from effinav.vlm import (
+    ask_choice,
+    ask_yes_no,
+    available_backends,
+    make_vlm,
+    parse_choice,
+    parse_yes_no,
+)
+from effinav.vlm.oracle import OracleContext, OracleVLM
+
+
+def split_view_house() -> House:
+    """A 12 m x 8 m bedroom; from (1, 4) facing +x a pillar splits the far view in two: a bed
+    far on the left, a sofa far on the right."""
+    h = 2.7
+    walls = enclosing_walls(0, 0, 12, 8, h) + [Wall(Box((3.0, 4.0, h / 2), (0.2, 0.8, h)), 0)]
+    objects = [
+        HouseObject(1, "bed", Box((10.5, 6.8, 0.3), (2.0, 1.6, 0.6)), 0),
+        HouseObject(2, "sofa", Box((10.8, 1.0, 0.4), (2.0, 0.9, 0.8)), 0),
+    ]
+    return House("split_view", [Room(0, "bedroom", rect(0, 0, 12, 8))], walls, objects,
+                 wall_height=h)
+
+
+@pytest.fixture(scope="module")
+def scene():
+    """(context for goal "bed", the numbered image, the check image of region 1)."""
+    env = SimEnv(split_view_house(), SimConfig(width=160, height=120))
+    obs = env.reset_to(Pose(1.0, 4.0, 0.0))
+    top = TopDownMap()
+    top.update(obs)
+    layers = MapLayers(top.spec, top.obstacle, top.free, top.explored)
+    regions = find_candidates(obs.depth)
+    assert regions.ids == [1, 2]
+    projected = project_regions(regions, obs, top.spec)
+    context = OracleContext("bed", obs, regions, projected, map=layers)
+    check = render_check_image(layers, obs.pose, projected[1], size=128)
+    return context, draw_numbered(obs.rgb, regions), check
+
+
+def ask_ego(oracle, context, image, num_options=2):
+    oracle.observe(context)
+    return ask_choice(oracle, [image], context.goal, num_options)
+
+
+def test_oracle_picks_the_area_that_shows_the_goal(scene):
+    context, image, _ = scene
+    exchange = ask_ego(OracleVLM(), context, image)
+    assert (exchange.parsed, exchange.accepted, exchange.retries) == (1, True, 0)
+    assert "bed" in exchange.raw_answer and exchange.summary_answer == "1"
+    assert parse_choice(exchange.raw_answer, 2) == 1  # the free text alone is clear too
+    sofa = ask_ego(OracleVLM(), dataclasses.replace(context, goal="couch"), image)
+    assert sofa.parsed == 2
+
+
+def test_answers_use_the_numbers_the_image_shows(scene):
+    context, image, _ = scene
+    swapped = ask_ego(OracleVLM(), dataclasses.replace(context, offered=[2, 1]), image)
+    assert swapped.parsed == 2  # region 1, with the bed, is shown as number 2
+    alone = ask_ego(OracleVLM(), dataclasses.replace(context, offered=[2]), image, 1)
+    assert alone.parsed == 1
+
+
+def test_error_rate_one_picks_another_area_and_flips_the_check(scene):
+    context, image, check = scene
+    oracle = OracleVLM(error_rate=1.0, seed=3)
+    assert ask_ego(oracle, context, image).parsed == 2
+    oracle.observe(dataclasses.replace(context, checking=1))
+    assert ask_yes_no(oracle, [check], "bed").parsed is False
+
+
+def test_global_check_accepts_new_space_and_rejects_explored_space(scene):
+    context, _, check = scene
+    oracle = OracleVLM()
+    oracle.observe(dataclasses.replace(context, goal="toilet", checking=2))
+    fresh = ask_yes_no(oracle, [check], "toilet")
+    assert (fresh.parsed, fresh.accepted, fresh.summary_answer) == (True, True, "yes")
+    assert parse_yes_no(fresh.raw_answer) is True and "unexplored" in fresh.raw_answer
+    layers = context.map
+    seen = MapLayers(layers.spec, layers.obstacle, layers.free, np.ones_like(layers.explored))
+    oracle.observe(dataclasses.replace(context, goal="toilet", checking=2, map=seen))
+    stale = ask_yes_no(oracle, [check], "toilet")
+    assert (stale.parsed, stale.accepted, stale.summary_answer) == (False, True, "no")
+    assert parse_yes_no(stale.raw_answer) is False and "already explored" in stale.raw_answer
+    oracle.observe(dataclasses.replace(context, goal="sofa", checking=2, map=seen))
+    assert ask_yes_no(oracle, [check], "sofa").parsed is True  # the sofa is in view there
+
+
+def synthetic_context(goal: str, **kw) -> OracleContext:
+    """Two regions (left half 1, right half 2) with nothing visible; region 1 projects to
+    x < 0, region 2 to x > 0."""
+    h, w = 40, 80
+    obs = Observation(np.zeros((h, w, 3), np.uint8), np.zeros((h, w), np.float32),
+                      Pose(0.0, 0.0, 0.0), CameraIntrinsics.from_hfov(w, h, 90.0),
+                      semantic=np.full((h, w), -1, np.int32))
+    regions = find_candidates(np.where(np.arange(w) == w // 2, 1.0, 0.0)[None].repeat(h, 0))
+    assert regions.ids == [1, 2]
+    line = np.linspace(1.0, 3.0, 10)
+    projected = {1: np.stack([-line, line], axis=1), 2: np.stack([line, line], axis=1)}
+    return OracleContext(goal, obs, regions, projected, **kw)
+
+
+def kitchen_or_bedroom(x: float, y: float) -> str:
+    return "kitchen" if x < 0 else "bedroom"
+
+
+def test_room_priors_decide_when_nothing_is_visible():
+    oracle = OracleVLM()
+    for goal, expected in (("bed", 2), ("refrigerator", 1)):
+        context = synthetic_context(goal, room_lookup=kitchen_or_bedroom)
+        exchange = ask_ego(oracle, context, np.zeros((40, 80, 3), np.uint8))
+        assert exchange.parsed == expected
+    assert "bedroom" in ask_ego(oracle, synthetic_context("bed", room_lookup=kitchen_or_bedroom),
+                                np.zeros((40, 80, 3), np.uint8)).raw_answer
+
+
+def test_objects_that_stand_near_the_goal_point_the_way():
+    context = synthetic_context("toilet")
+    context.observation.semantic[10:20, 60:70] = category_index("sink")
+    exchange = ask_ego(OracleVLM(), context, np.zeros((40, 80, 3), np.uint8))
+    assert exchange.parsed == 2 and "sink" in exchange.raw_answer
+
+
+def test_explored_regions_lose_to_new_ones():
+    spec = GridSpec(-5.0, -5.0, 0.05, 200, 200)
+    explored = np.zeros(spec.shape, dtype=bool)
+    explored[:, :100] = True  # x < 0 explored
+    layers = MapLayers(spec, np.zeros_like(explored), explored, explored)
+    context = synthetic_context("bed", map=layers)
+    assert ask_ego(OracleVLM(), context, np.zeros((40, 80, 3), np.uint8)).parsed == 2
+
+
+def test_missing_context_and_unknown_questions_fail_clearly(scene):
+    context, image, check = scene
+    oracle = OracleVLM()
+    exchange = ask_choice(oracle, [image], "bed", 2)
+    assert exchange.accepted is False and "observe" in exchange.error
+    oracle.observe(context)
+    exchange = ask_yes_no(oracle, [check], "bed")
+    assert exchange.accepted is False and "checking" in exchange.error
+    assert "summarises its own" in oracle.ask([], "Is 2 + 2 four? Reply yes or no.").error
+    no_truth = dataclasses.replace(context.observation, semantic=None)
+    oracle.observe(dataclasses.replace(context, observation=no_truth))
+    assert "semantic" in ask_choice(oracle, [image], "bed", 2).error
+
+
+def test_make_vlm_builds_the_labelled_stand_in():
+    assert "oracle" in available_backends()
+    oracle = make_vlm("oracle")
+    assert isinstance(oracle, OracleVLM) and oracle.is_stand_in
+    assert "stand-in" in repr(oracle) and oracle.error_rate == 0.0
+    assert make_vlm("oracle:0.25", seed=4).error_rate == 0.25
+    with pytest.raises(ValueError, match="error rate"):
+        make_vlm("oracle:often")
+    with pytest.raises(ValueError, match=r"\[0, 1\]"):
+        make_vlm("oracle:2")
+
