@@ -6,7 +6,6 @@ import math
 
 import cv2
 import numpy as np
-import pytest
 
 from effinav.grid import GridSpec
 from effinav.mapping import (
@@ -40,8 +39,10 @@ def cast(intrinsics, cam_to_world, boxes, floor=True):
         for box in boxes:
             near, far = np.zeros(u.shape), np.full(u.shape, np.inf)
             for axis, (lo, hi) in enumerate(box):
-                t1, t2 = (lo - origin[axis]) / rays[..., axis], (hi - origin[axis]) / rays[..., axis]
-                near, far = np.maximum(near, np.minimum(t1, t2)), np.minimum(far, np.maximum(t1, t2))
+                t1 = (lo - origin[axis]) / rays[..., axis]
+                t2 = (hi - origin[axis]) / rays[..., axis]
+                near = np.maximum(near, np.minimum(t1, t2))
+                far = np.minimum(far, np.maximum(t1, t2))
             t = np.where((near <= far) & (near > 0) & (near < t), near, t)
     return np.where(np.isfinite(t), t, 0.0).astype(np.float32)
 
@@ -67,7 +68,7 @@ def test_wall_at_known_distance_lands_in_its_cells():
     topdown.update(observe(Pose(0.0, 0.0, 0.0), [WALL]))
     obstacle_xy = world_xy(topdown, topdown.obstacle)
     assert len(obstacle_xy) > 0
-    assert np.allclose(obstacle_xy[:, 0], 3.025), "wall cells must be exactly the x=3.0..3.05 column"
+    assert np.allclose(obstacle_xy[:, 0], 3.025), "wall cells: exactly the x = 3.0..3.05 column"
     # the whole visible stretch of the wall (90 degree field of view: |y| <= 3 m) is marked
     rows, cols = topdown.spec.to_cell(np.full(100, 3.025), np.linspace(-2.5, 2.5, 100))
     assert topdown.obstacle[rows, cols].all()
@@ -155,6 +156,27 @@ def test_obstacle_in_blind_zone_is_kept():
     assert topdown.obstacle[cell]
 
 
+def test_explored_range_limits_only_the_explored_layer():
+    topdown = TopDownMap(MapConfig(explored_range=2.0))
+    topdown.update(observe(Pose(0.0, 0.0, 0.0), [WALL]))
+    explored_r = np.hypot(*world_xy(topdown, topdown.explored).T)
+    assert explored_r.max() <= 2.0 + 0.05
+    assert world_xy(topdown, topdown.free)[:, 0].max() > 2.9
+    frontiers = find_frontiers(topdown.explored, topdown.free, topdown.obstacle)
+    assert frontiers and max(f.size for f in frontiers) > 20, "the explored edge is a frontier"
+
+
+def test_marked_collision_points_become_obstacles():
+    topdown = TopDownMap()
+    topdown.update(observe(Pose(0.0, 0.0, 0.0), [WALL]))
+    cell = topdown.spec.to_cell(1.0, 0.0)
+    assert topdown.free[cell]
+    topdown.mark_obstacles_xy(np.array([[1.0, 0.0], [30.0, 0.0]]))
+    cell = topdown.spec.to_cell(1.0, 0.0)
+    assert topdown.obstacle[cell] and not topdown.free[cell]
+    assert topdown.obstacle[topdown.spec.to_cell(30.0, 0.0)], "the grid grew to hold it"
+
+
 def test_pitch_and_yaw_place_points_consistently():
     """The same wall seen with the camera pitched down and turned lands in the same column."""
     for yaw in (0.3, -0.3):
@@ -206,6 +228,10 @@ def test_frontiers_of_a_room_with_an_open_door():
     assert sorted(map(tuple, door.cells)) == [(r, 39) for r in range(20, 26)]
     assert door.representative in {(22, 39), (23, 39)}
     assert frontier_cells(explored, free)[12, 12]
+    # with the obstacle layer, cells touching the door jambs drop out, the rest stays
+    obstacle = explored & ~free
+    (door,) = find_frontiers(explored, free, obstacle, min_size=3)
+    assert sorted(map(tuple, door.cells)) == [(r, 39) for r in range(21, 25)]
 
 
 def test_nearest_frontier_is_nearest_by_path():
@@ -275,7 +301,7 @@ def lattice_cells(topdown, mask):
     rows, cols = np.nonzero(mask)
     row0 = round(spec.origin_y / spec.resolution)
     col0 = round(spec.origin_x / spec.resolution)
-    return {(int(r) + row0, int(c) + col0) for r, c in zip(rows, cols)}
+    return {(int(r) + row0, int(c) + col0) for r, c in zip(rows, cols, strict=True)}
 
 
 def dilate_set(cells):
@@ -295,7 +321,7 @@ def test_redwood_frames_agree_on_obstacles(shared_data):
     """The same surfaces seen from the first and the last frame land in the same cells."""
     intrinsics, depths, poses, _, _ = load_redwood(shared_data)
     maps = []
-    for depth, pose in zip(depths, poses):
+    for depth, pose in zip(depths, poses, strict=True):
         topdown = TopDownMap()
         topdown.integrate_depth(depth, intrinsics, pose)
         maps.append(topdown)
@@ -311,10 +337,57 @@ def test_redwood_frames_agree_on_obstacles(shared_data):
     assert exact > 0.5, exact
 
     fused = TopDownMap()
-    for depth, pose in zip(depths, poses):
+    for depth, pose in zip(depths, poses, strict=True):
         fused.integrate_depth(depth, intrinsics, pose)
     fused_cells = dilate_set(lattice_cells(fused, fused.obstacle))
     for topdown in maps:
         own = lattice_cells(topdown, topdown.obstacle)
         assert len(own & fused_cells) / len(own) > 0.9
     assert fused.free.sum() > maps[0].free.sum()
+
+
+# ---------------------------------------------------------------------------- simulator
+def test_fused_obstacles_match_the_true_grid_in_a_generated_house():
+    """Precision and recall of obstacle cells against the house's true obstacle raster (same
+    height band), over the area the camera explored, with a one-cell tolerance."""
+    from effinav.sim.config import SimConfig
+    from effinav.sim.navgrid import navigable_grid
+    from effinav.sim.procedural import generate_house
+    from effinav.sim.render import Renderer
+    from effinav.sim.scene import build_scene
+
+    config = MapConfig()
+    band = (config.obstacle_min_height, config.obstacle_max_height)
+    sim = SimConfig()
+    for seed in (0, 1):
+        house = generate_house(seed)
+        truth = navigable_grid(house, config.resolution, sim.body_radius, height_band=band)
+        renderer = Renderer(build_scene(house), sim)
+        x, y, yaw = house.start
+        poses = [Pose(x, y, yaw + k * math.pi / 6) for k in range(12)]
+        free_cells = np.argwhere(truth.free)
+        rng = np.random.default_rng(seed)
+        for i in rng.choice(len(free_cells), 2, replace=False):
+            px, py = truth.spec.to_world(*free_cells[i])
+            poses += [Pose(float(px), float(py), k * math.pi / 3) for k in range(6)]
+        topdown = TopDownMap(config)
+        for pose in poses:
+            frame = renderer.render(pose)
+            matrix = camera_to_world(pose, sim.camera_height, math.radians(sim.camera_pitch_deg))
+            topdown.integrate_depth(frame.depth, renderer.intrinsics, matrix)
+
+        square = np.ones((3, 3), np.uint8)
+        true_near = cv2.dilate(truth.obstacles.view(np.uint8), square) > 0
+        mine_near = cv2.dilate(topdown.obstacle.view(np.uint8), square) > 0
+        rows, cols = np.nonzero(topdown.obstacle & topdown.explored)
+        t_rows, t_cols = truth.spec.to_cell(*topdown.spec.to_world(rows, cols))
+        inside = truth.spec.contains(t_rows, t_cols)
+        precision = true_near[t_rows[inside], t_cols[inside]].sum() / len(rows)
+        rows, cols = np.nonzero(truth.obstacles)
+        m_rows, m_cols = topdown.spec.to_cell(*truth.spec.to_world(rows, cols))
+        inside = topdown.spec.contains(m_rows, m_cols)
+        m_rows, m_cols = m_rows[inside], m_cols[inside]
+        seen = topdown.explored[m_rows, m_cols]
+        assert seen.sum() > 500
+        recall = mine_near[m_rows[seen], m_cols[seen]].mean()
+        assert precision >= 0.9 and recall >= 0.9, (seed, precision, recall)

@@ -92,7 +92,7 @@ class Navigator:
                 if len(self.path.cells) <= 1:
                     return NavStatus(None, "arrived")
                 self.follower.set_path(self.path.xy)
-            follow = self.follower.step(pose, collided)
+            follow = self.follower.step(pose, collided, free, topdown.spec)
             if follow.mode == "recover":
                 trace.event("stuck_recovery", follow.reason, "WARN")
                 if follow.replan:

@@ -5,7 +5,7 @@ classify by height, mark hit and floor cells in a window around the camera, and 
 azimuth bin around the camera, the nearest obstacle hit, the farthest floor point and the
 nearest point of any kind. The caller turns those per-bin distances into visibility polygons.
 
-The first call in a fresh environment compiles for about a second; ``cache=True`` stores the
+The first call in a fresh environment compiles for about 0.7 s; ``cache=True`` stores the
 machine code beside this file, so later processes load it in milliseconds.
 """
 

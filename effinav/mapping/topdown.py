@@ -54,12 +54,12 @@ _POLY_SHIFT = 3
 class TopDownMap:
     """An occupancy / explored map that grows with the area the agent sees."""
 
-    def __init__(self, config: MapConfig | None = None, center_xy: tuple[float, float] = (0, 0)):
+    def __init__(self, config: MapConfig | None = None):
         self.config = config or MapConfig()
         self._integrated = False
         self._version = 0
         self._obstacle_cache: tuple[int, np.ndarray] | None = None
-        self._allocate_around(*center_xy)
+        self._allocate_around(0.0, 0.0)  # re-centred on the first camera position
 
     # ----------------------------------------------------------------------- layers
     @property
@@ -75,7 +75,7 @@ class TopDownMap:
         if self._obstacle_cache is None or self._obstacle_cache[0] != self._version:
             hits = self._hits
             occupied = (hits > 0) & (self._misses <= self.config.clear_ratio * hits)
-            self._obstacle_cache = (self._version, occupied)
+            self._obstacle_cache = (self._version, _read_only(occupied))
         return self._obstacle_cache[1]
 
     @property
@@ -160,7 +160,8 @@ class TopDownMap:
 
     def mark_obstacles_xy(self, xy: np.ndarray) -> None:
         """Add one hit to the cell under each world point (N x 2), e.g. where the body
-        collided with something the camera could not see."""
+        collided with something the camera could not see. Like any hit it is outvoted once
+        the camera sees through the cell often enough (a bump against nothing heals)."""
         xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
         if xy.size == 0:
             return
@@ -205,7 +206,12 @@ class TopDownMap:
 
 class _FanPainter:
     """Fills star-shaped polygons around the camera: one radius per azimuth bin, bins with
-    radius 0 collapse to the camera, so the polygon never self-intersects."""
+    radius 0 collapse to the camera, so the polygon never self-intersects.
+
+    cv2.fillPoly also fills every cell its boundary passes through, and walls often stand on
+    cell borders (round coordinates, lattice-aligned grid): the boundary is pulled in by half a
+    cell so that a painted cell's centre lies within the radius, never behind the hit.
+    """
 
     def __init__(self, size, centre, azimuth0, n_bins, resolution):
         self.size = size
@@ -214,10 +220,11 @@ class _FanPainter:
         self._sin = np.stack([np.sin(edges[:-1]), np.sin(edges[1:])], axis=1).ravel()
         self._centre = centre
         self._scale = (1 << _POLY_SHIFT) / resolution
+        self._inset = 0.5 * resolution
 
     def paint(self, radii: np.ndarray) -> np.ndarray:
         mask = np.zeros((self.size, self.size), dtype=np.uint8)
-        radii = np.repeat(np.maximum(radii, 0.0), 2)
+        radii = np.repeat(np.maximum(radii - self._inset, 0.0), 2)
         if not radii.any():
             return mask.astype(bool)
         one = 1 << _POLY_SHIFT

@@ -1,9 +1,9 @@
 """Planning: A* on the occupancy grid, free-space snapping, path following."""
 
-from effinav.planning.astar import astar, astar_to_mask, distance_map
+from effinav.planning.astar import astar, astar_to_mask, distance_map, path_length_m
 from effinav.planning.follower import FollowerConfig, FollowerStep, PathFollower
 from effinav.planning.freespace import inflate, snap_to_free
-from effinav.planning.plan import PlannedPath, path_blocked, path_length_m, plan, traversable
+from effinav.planning.plan import PlannedPath, path_blocked, plan, traversable
 
 __all__ = [
     "FollowerConfig",

@@ -7,22 +7,28 @@ The graph
 
 Corner rule
     A diagonal step is allowed only when BOTH orthogonal cells it passes between are free. The
-    body never brushes an obstacle's corner, and two obstacles touching at a corner form a wall.
-    Any other shortest-path code over the same grids (the simulator's geodesic distance) must
-    use this same rule to give the same lengths.
+    body never brushes an obstacle's corner, and two obstacles touching at a corner form a wall
+    even on a grid that was not inflated (the agent's raw occupancy, a frontier mask). Other
+    shortest-path code over the same grids must use this rule to give the same lengths. NOTE:
+    effinav.sim.navgrid currently refuses a diagonal only when both cells are blocked (it
+    argues its grid is already eroded by the body radius); on its grids that makes some of its
+    distances up to ~0.6 cell shorter per corner than this planner's.
 
 Search
-    A binary heap with lazy deletion; the octile distance heuristic is consistent, so every node
-    is expanded at most once and the result is optimal (same length as Dijkstra). Ties on f go
-    to the larger g, which cuts expansions on open floors. A query across a 400 x 400 grid takes
-    a few milliseconds. The first call in a fresh environment compiles for about 2 s;
-    ``cache=True`` keeps the machine code beside this file, so later processes load it fast.
+    An indexed binary heap with decrease-key; the octile distance heuristic is consistent, so
+    every node is expanded at most once and the result is optimal (same length as Dijkstra).
+    Ties on f go to the larger g, which cuts expansions on open floors. A corner-to-corner query
+    through a 400 x 400 house (``effinav.planning.bench``) takes about 6 ms on a 2-core CI
+    machine; a full Dijkstra over the same grid about 20 ms. The first call in a fresh
+    environment compiles for about 1 s; ``cache=True`` keeps the machine code beside this file,
+    so later processes load it in milliseconds.
 """
 
 from __future__ import annotations
 
 import math
 
+import cv2
 import numpy as np
 from numba import njit
 
@@ -39,9 +45,9 @@ def astar(free: np.ndarray, start: tuple[int, int], goal: tuple[int, int]):
     goal = (int(goal[0]), int(goal[1]))
     if not _is_free(free, goal):
         return None
-    goal_mask = np.zeros(free.shape, dtype=np.uint8)
-    goal_mask[goal] = 1
-    return _run(free, start, goal_mask, (goal[0], goal[0], goal[1], goal[1]))
+    goal_mask = np.zeros(free.shape, dtype=bool)
+    goal_mask[goal] = True
+    return _run(free, start, goal_mask)
 
 
 def astar_to_mask(free: np.ndarray, start: tuple[int, int], goal_mask: np.ndarray):
@@ -51,12 +57,7 @@ def astar_to_mask(free: np.ndarray, start: tuple[int, int], goal_mask: np.ndarra
     goal_mask = np.asarray(goal_mask, dtype=bool)
     if goal_mask.shape != free.shape:
         raise ValueError(f"goal mask shape {goal_mask.shape} does not match grid {free.shape}")
-    goals = goal_mask & free
-    rows, cols = np.nonzero(goals)
-    if rows.size == 0:
-        return None
-    box = (int(rows.min()), int(rows.max()), int(cols.min()), int(cols.max()))
-    return _run(free, start, goals.view(np.uint8), box)
+    return _run(free, start, goal_mask & free)
 
 
 def distance_map(free: np.ndarray, start: tuple[int, int]) -> np.ndarray:
@@ -72,18 +73,40 @@ def distance_map(free: np.ndarray, start: tuple[int, int]) -> np.ndarray:
     return dist
 
 
-def _run(free, start, goal_mask, box):
+def path_length_m(cells, resolution: float) -> float:
+    """Length of a cell path in metres (1 per orthogonal step, sqrt 2 per diagonal one)."""
+    cells = np.asarray(cells, dtype=np.float64).reshape(-1, 2)
+    if len(cells) < 2:
+        return 0.0
+    steps = np.abs(np.diff(cells, axis=0))
+    diagonal = np.minimum(steps[:, 0], steps[:, 1])
+    straight = np.maximum(steps[:, 0], steps[:, 1]) - diagonal
+    return float((straight.sum() + math.sqrt(2.0) * diagonal.sum()) * resolution)
+
+
+def _run(free, start, goals):
+    """Search from ``start`` to the goal cells that share its connected component. Under the
+    corner rule two cells are connected exactly when they are 4-connected, so a 0.2 ms
+    labelling answers "no path" without a search over everything reachable (the agent asks
+    that often: every unreachable destination, every dilation step of one)."""
     start = (int(start[0]), int(start[1]))
     if not _is_free(free, start):
         return None
-    _, parent, found = _search(free.view(np.uint8), start[0], start[1], goal_mask, *box)
+    _, labels = cv2.connectedComponents(free.view(np.uint8), connectivity=4, ltype=cv2.CV_32S)
+    goals = goals & (labels == labels[start])
+    rows, cols = np.nonzero(goals)
+    if rows.size == 0:
+        return None
+    box = (int(rows.min()), int(rows.max()), int(cols.min()), int(cols.max()))
+    _, parent, found = _search(free.view(np.uint8), start[0], start[1], goals.view(np.uint8),
+                               *box)
     if found < 0:
         return None
-    cols = free.shape[1]
+    width = free.shape[1]
     path = []
     node = found
     while node >= 0:
-        path.append((int(node // cols), int(node % cols)))
+        path.append((int(node // width), int(node % width)))
         node = parent[node]
     path.reverse()
     return path

@@ -15,10 +15,14 @@ from effinav.planning.astar import astar
 
 
 def benchmark_grid(size: int = 400, rooms: int = 4, seed: int = 0) -> np.ndarray:
-    """bool free grid of ``rooms`` x ``rooms`` rooms, 2-cell walls, doorways and furniture."""
+    """bool free grid of ``rooms`` x ``rooms`` rooms (at least 40 cells each) with 2-cell
+    walls, one doorway to each neighbour and six pieces of furniture per room."""
     rng = np.random.default_rng(seed)
     free = np.ones((size, size), dtype=bool)
     room = size // rooms
+    if room < 40:
+        raise ValueError(f"benchmark rooms must be at least 40 cells, got {room}")
+    margin, door = room // 10, room * 4 // 25
     for k in range(rooms + 1):
         edge = min(k * room, size - 2)
         free[edge : edge + 2, :] = False
@@ -27,17 +31,16 @@ def benchmark_grid(size: int = 400, rooms: int = 4, seed: int = 0) -> np.ndarray
         for j in range(rooms):
             r0, c0 = i * room, j * room
             for _ in range(6):
-                h, w = rng.integers(8, 30, size=2)
-                r, c = rng.integers(r0 + 10, r0 + room - 10 - h), rng.integers(
-                    c0 + 10, c0 + room - 10 - w
-                )
+                h, w = rng.integers(room // 12, room * 3 // 10, size=2)
+                r = rng.integers(r0 + margin, r0 + room - margin - h)
+                c = rng.integers(c0 + margin, c0 + room - margin - w)
                 free[r : r + h, c : c + w] = False
             if i + 1 < rooms:
-                door = c0 + int(rng.integers(15, room - 30))
-                free[r0 + room - 2 : r0 + room + 2, door : door + 16] = True
+                at = c0 + int(rng.integers(margin + 5, room - margin - door))
+                free[r0 + room - 2 : r0 + room + 2, at : at + door] = True
             if j + 1 < rooms:
-                door = r0 + int(rng.integers(15, room - 30))
-                free[door : door + 16, c0 + room - 2 : c0 + room + 2] = True
+                at = r0 + int(rng.integers(margin + 5, room - margin - door))
+                free[at : at + door, c0 + room - 2 : c0 + room + 2] = True
     return free
 
 

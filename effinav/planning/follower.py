@@ -1,10 +1,20 @@
 """Turning a planned path into discrete actions (turn left / right, move forward, stop).
 
 Each step picks a waypoint ``lookahead`` metres further along the path than the point nearest
-the agent, turns until the heading is within half a turn step of it, then drives forward. A
-follower that collides repeatedly or stops making progress along the path is stuck: it turns
-away and steps forward (Habitat has no "back up"), then tells the caller to replan from where
-it ends up. STOP here means "path done"; the agent decides whether that ends the episode.
+the agent, turns until the heading is within half a turn step of it, then drives forward.
+
+The agent can only drive along its 360 / turn_deg headings, so a straight step towards a
+waypoint round a corner cuts through the corner's inflation margin, and replanning from there
+gives the same path and the same collision, forever. Given the planner's traversable grid,
+the follower therefore (1) aims at the farthest waypoint within the lookahead that it can see
+in a straight line through traversable cells, and (2) drives along the heading that is
+closest to the waypoint among those whose next forward step stays traversable (turning
+towards it first). Without a grid it falls back to the plain rule.
+
+A follower that collides repeatedly or stops making progress along the path is stuck: it
+turns away and steps forward (Habitat has no "back up"), then tells the caller to replan from
+where it ends up. STOP here means "path done"; the agent decides whether that ends the
+episode.
 """
 
 from __future__ import annotations
@@ -14,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from effinav.grid import GridSpec
 from effinav.types import Action, Pose, wrap_angle
 
 
@@ -23,6 +34,8 @@ class FollowerConfig:
 
     turn_deg: float = 30.0
     """Angle of one turn action; the follower drives once the heading error is within half."""
+    forward_step: float = 0.25
+    """Length of one move_forward, metres: the step checked against the traversable grid."""
     lookahead: float = 0.5
     """Arc length in metres from the nearest path point to the waypoint steered at (two
     forward steps: shorter oscillates, longer cuts corners into the inflation margin)."""
@@ -86,10 +99,17 @@ class PathFollower:
         """The part of the path not yet passed (check it with ``path_blocked``)."""
         return self._path[self._index :]
 
-    def step(self, pose: Pose, collided: bool = False) -> FollowerStep:
-        """The next action from the current pose; ``collided`` is the last observation's flag."""
+    def step(
+        self, pose: Pose, collided: bool = False, free: np.ndarray | None = None,
+        spec: GridSpec | None = None,
+    ) -> FollowerStep:
+        """The next action from the current pose; ``collided`` is the last observation's flag.
+        ``free`` (the planner's traversable grid) and its ``spec`` let the follower keep its
+        steps inside traversable space (see the module docstring)."""
         if len(self._path) == 0:
             raise RuntimeError("PathFollower.step called before set_path")
+        if (free is None) != (spec is None):
+            raise ValueError("PathFollower.step needs both free and spec, or neither")
         if self._recovery:
             return self._recover_step()
         cfg = self.config
@@ -102,16 +122,57 @@ class PathFollower:
         stuck = self._stuck_reason(here, collided)
         if stuck:
             return self._start_recovery(stuck)
-        target_arc = self._arc[self._index] + cfg.lookahead
+        grid = None if free is None else _Traversable(free, spec)
+        waypoint = self._waypoint(here, grid)
+        turns = self._turns_to_best_heading(pose, waypoint, grid)
+        if turns == 0:
+            return FollowerStep(Action.MOVE_FORWARD, "forward", "heading on waypoint",
+                                (float(waypoint[0]), float(waypoint[1])))
+        action = Action.TURN_LEFT if turns > 0 else Action.TURN_RIGHT
+        error = wrap_angle(math.atan2(waypoint[1] - pose.y, waypoint[0] - pose.x) - pose.yaw)
+        reason = f"heading error {math.degrees(error):.0f} deg"
+        if grid is not None:
+            reason += f", best clear heading {turns:+d} turns"
+        return FollowerStep(action, "turn", reason, (float(waypoint[0]), float(waypoint[1])))
+
+    def _waypoint(self, here: np.ndarray, grid: _Traversable | None) -> np.ndarray:
+        """The path point ``lookahead`` further along; with a grid, the farthest point up to
+        there that is in straight-line sight through traversable cells."""
+        target_arc = self._arc[self._index] + self.config.lookahead
         j = min(int(np.searchsorted(self._arc, target_arc)), len(self._path) - 1)
-        waypoint = (float(self._path[j, 0]), float(self._path[j, 1]))
-        bearing = math.atan2(waypoint[1] - pose.y, waypoint[0] - pose.x)
-        error = wrap_angle(bearing - pose.yaw)
-        if abs(error) > math.radians(cfg.turn_deg) / 2 + 1e-9:
-            action = Action.TURN_LEFT if error > 0 else Action.TURN_RIGHT
-            return FollowerStep(action, "turn", f"heading error {math.degrees(error):.0f} deg",
-                                waypoint)
-        return FollowerStep(Action.MOVE_FORWARD, "forward", "heading on waypoint", waypoint)
+        if grid is not None:
+            for k in range(j, self._index, -1):
+                if grid.segment_clear(here, self._path[k]):
+                    return self._path[k]
+            return self._path[min(self._index + 1, len(self._path) - 1)]
+        return self._path[j]
+
+    def _turns_to_best_heading(self, pose: Pose, waypoint: np.ndarray,
+                               grid: _Traversable | None) -> int:
+        """Signed number of turns (positive = left) to the heading to drive along next.
+
+        Without a grid: the heading nearest the bearing to the waypoint, so the follower turns
+        until the error is within half a turn step. With a grid: among headings whose next
+        step stays traversable and gets closer to the waypoint, the one whose step ends
+        nearest to it (fewer turns on ties); none such: the plain rule.
+        """
+        cfg = self.config
+        turn = math.radians(cfg.turn_deg)
+        error = wrap_angle(math.atan2(waypoint[1] - pose.y, waypoint[0] - pose.x) - pose.yaw)
+        plain = int(round(error / turn - 1e-9 * np.sign(error)))
+        if grid is None:
+            return plain
+        here = np.array([pose.x, pose.y])
+        now = float(np.linalg.norm(waypoint - here))
+        half = int(round(math.pi / turn))
+        best, best_distance = plain, math.inf
+        for turns in sorted(range(-half + 1, half + 1), key=abs):
+            heading = pose.yaw + turns * turn
+            stop = here + cfg.forward_step * np.array([math.cos(heading), math.sin(heading)])
+            distance = float(np.linalg.norm(waypoint - stop))
+            if distance < min(now, best_distance) - 1e-9 and grid.segment_clear(here, stop):
+                best, best_distance = turns, distance
+        return best
 
     def _advance(self, here: np.ndarray) -> None:
         """Move the progress index to the nearest path point within reach along the path
@@ -154,3 +215,21 @@ class PathFollower:
             self._idle_steps = 0
             self._collisions = 0
         return FollowerStep(action, "recover", self._recovery_reason, None, replan=done)
+
+
+class _Traversable:
+    """Straight-line checks on a traversable grid, sampled every half cell like the
+    simulator's collision test."""
+
+    def __init__(self, free: np.ndarray, spec: GridSpec):
+        self.free = np.asarray(free, dtype=bool)
+        self.spec = spec
+
+    def segment_clear(self, a: np.ndarray, b: np.ndarray) -> bool:
+        n = max(int(math.ceil(float(np.linalg.norm(b - a)) / (0.5 * self.spec.resolution))), 1)
+        t = np.linspace(0.0, 1.0, n + 1)[:, None]
+        points = a + t * (b - a)
+        rows, cols = self.spec.to_cell(points[:, 0], points[:, 1])
+        if not self.spec.contains(rows, cols).all():
+            return False
+        return bool(self.free[rows, cols].all())

@@ -6,14 +6,13 @@ destination, picks another frontier, gives up).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from effinav.grid import GridSpec
 from effinav.mapping.topdown import TopDownMap
-from effinav.planning.astar import astar, astar_to_mask
+from effinav.planning.astar import astar, astar_to_mask, path_length_m
 from effinav.planning.freespace import inflate, snap_to_free
 
 
@@ -88,17 +87,6 @@ def path_blocked(cells, free: np.ndarray) -> bool:
     if not inside.all():
         return True
     return not bool(free[r, c].all())
-
-
-def path_length_m(cells, resolution: float) -> float:
-    """Length of a cell path in metres (1 per orthogonal step, sqrt 2 per diagonal one)."""
-    cells = np.asarray(cells, dtype=np.float64).reshape(-1, 2)
-    if len(cells) < 2:
-        return 0.0
-    steps = np.abs(np.diff(cells, axis=0))
-    diagonal = np.minimum(steps[:, 0], steps[:, 1])
-    straight = np.maximum(steps[:, 0], steps[:, 1]) - diagonal
-    return float((straight.sum() + math.sqrt(2.0) * diagonal.sum()) * resolution)
 
 
 def _cell(spec: GridSpec, xy) -> tuple[int, int]:
