@@ -4,8 +4,9 @@ A file holds ``episodes``, ``category_to_task_category_id``,
 ``category_to_scene_annotation_category_id`` and ``goals_by_category`` keyed
 ``"<basename of scene_id>_<category>"``; each episode keeps its goals there and an empty
 ``goals`` list, as in Habitat's released data. Habitat's split layout (a top file with no
-episodes beside ``content/<scene>.json.gz`` files) is read too; we write single files. This
-module is the only place (with habitat_frame) that sees Habitat coordinates.
+episodes beside ``content/<scene>.json.gz`` files) is read too; we write single files.
+GOAT-Bench scene files are recognised and read by effinav.episodes.goat. This module is the
+only place (with habitat_frame and goat) that sees Habitat coordinates.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import json
 from collections import Counter
 from pathlib import Path, PurePosixPath
 
+from effinav.episodes.goat import episodes_from_goat, is_goat_document
 from effinav.episodes.habitat_frame import (
     position_from_habitat,
     position_to_habitat,
@@ -44,6 +46,8 @@ def category_ids(categories) -> dict[str, int]:
 def read_episodes(path) -> list[ObjectNavEpisode]:
     """All episodes of a file, of a Habitat split whose episodes live in ``content/`` beside
     the top file, or of a folder (its ``content/`` files if it has them, else its own).
+    A GOAT-Bench file gives its object-goal subtasks as multi-goal episodes (see
+    effinav.episodes.goat).
 
     Raises ValueError naming the episode and field when an episode is malformed, its category
     is not in the file's ``category_to_task_category_id``, or its goals are missing.
@@ -63,6 +67,9 @@ def read_episodes(path) -> list[ObjectNavEpisode]:
         known = top.get("category_to_task_category_id") or {}
     episodes = []
     for doc in documents:
+        if is_goat_document(doc):
+            episodes += episodes_from_goat(doc)
+            continue
         categories = doc.get("category_to_task_category_id") or known
         goals_by_key = {
             key: [_goal_from_habitat(g) for g in goals]

@@ -23,6 +23,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import cv2
 import numpy as np
 
 from effinav.episodes.model import GoalInstance, ObjectNavEpisode, ViewPoint
@@ -160,6 +161,21 @@ def make_episodes_for_procthor(
     return episodes
 
 
+START_CLEARANCE = 0.15
+"""Extra clearance (metres, beyond the body radius) a start cell must have: the grid lets the
+body squeeze through slots one cell wider than itself, but a robot turning in 30 degree steps
+cannot start inside one."""
+
+
+def roomy(reachable: np.ndarray, resolution: float) -> np.ndarray:
+    """The reachable cells at least START_CLEARANCE farther from any obstacle than the body
+    radius already keeps them."""
+    radius = int(round(START_CLEARANCE / resolution))
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
+    eroded = cv2.erode(reachable.astype(np.uint8), kernel, borderValue=0).astype(bool)
+    return eroded if eroded.any() else reachable
+
+
 def _goal_categories(categories: Sequence[str] | None) -> list[str] | None:
     """Vocabulary names of the requested categories (aliases accepted), or None for all.
     Raises ValueError naming an unknown category or the generic one, which is never a goal."""
@@ -186,7 +202,8 @@ def _target(
     distance, nearest = nearest_goal_cell_map(
         reachable, navgrid.spec, np.logical_or.reduce(cells)
     )
-    starts = np.flatnonzero(reachable & (distance >= band[0]) & (distance <= band[1]))
+    starts = np.flatnonzero(roomy(reachable, navgrid.spec.resolution) & (distance >= band[0])
+                            & (distance <= band[1]))
     if starts.size == 0:
         return None
     goals = [
