@@ -22,16 +22,24 @@ def add_agent_args(parser: argparse.ArgumentParser, default: str = "frontier") -
                                        "http://127.0.0.1:8000/v1 (key: EFFINAV_VLM_API_KEY)")
     vlm.add_argument("--vlm-model", help="model name (openai) or local folder (transformers)")
     vlm.add_argument("--vlm-timeout", type=float, help="seconds per VLM request")
+    det = parser.add_argument_group("goal detection")
+    det.add_argument("--detector", default="auto", choices=("auto", "gt", "vlm"),
+                     help="gt: the simulator's ground truth; vlm: Qwen2.5-VL grounding through "
+                          "the --vlm backend; auto (default): gt in simulators, vlm otherwise")
+    det.add_argument("--segmenter", default="depth",
+                     help="depth (default, no weights) or mobilesam[:PATH/mobile_sam.pt]")
 
 
-def build_agent(args: argparse.Namespace, config: RunConfig, room_lookup=None) -> Agent:
+def build_agent(args: argparse.Namespace, config: RunConfig, room_lookup=None,
+                has_ground_truth: bool = True) -> Agent:
     """``room_lookup(x, y) -> room type`` is simulator ground truth, given only to the oracle
-    stand-in VLM."""
+    stand-in VLM; ``has_ground_truth`` says whether observations carry the simulator's
+    semantic images (False for real cameras and recordings)."""
     if args.agent == "random":
         from effinav.agents.random_agent import RandomAgent
 
         return RandomAgent(seed=args.seed)
-    detector = GroundTruthDetector(config.gt_detector)
+    detector = build_detector(args, config, has_ground_truth)
     if args.agent == "frontier":
         from effinav.agents.frontier import FrontierAgent
 
@@ -41,10 +49,28 @@ def build_agent(args: argparse.Namespace, config: RunConfig, room_lookup=None) -
     return EffiNavAgent(build_vlm(args, room_lookup), detector, config.agent, config.effinav)
 
 
+def build_detector(args: argparse.Namespace, config: RunConfig, has_ground_truth: bool):
+    """The goal detector: ground truth where a simulator gives it (and --detector auto), else
+    Qwen2.5-VL grounding through the VLM backend, with the chosen segmenter for masks."""
+    choice = getattr(args, "detector", "auto")
+    if choice == "gt" or (choice == "auto" and has_ground_truth):
+        return GroundTruthDetector(config.gt_detector)
+    from effinav.perception.qwen_detector import VLMDetector
+    from effinav.perception.segmenter import make_segmenter
+
+    vlm = build_vlm(args)
+    if getattr(vlm, "is_stand_in", False):
+        raise ValueError("the oracle stand-in cannot detect objects; use --detector gt in the "
+                         "simulator, or a real --vlm (openai, transformers) for --detector vlm")
+    return VLMDetector(vlm, segmenter=make_segmenter(getattr(args, "segmenter", "depth")))
+
+
 def build_vlm(args: argparse.Namespace, room_lookup=None):
     from effinav.vlm.factory import make_vlm
 
-    vlm = make_vlm(args.vlm, url=args.vlm_url, model=args.vlm_model, timeout=args.vlm_timeout)
+    vlm = make_vlm(getattr(args, "vlm", "oracle"), url=getattr(args, "vlm_url", None),
+                   model=getattr(args, "vlm_model", None),
+                   timeout=getattr(args, "vlm_timeout", None))
     if getattr(vlm, "is_stand_in", False) and room_lookup is not None:
         vlm.room_lookup = room_lookup
     return vlm

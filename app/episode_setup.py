@@ -28,6 +28,9 @@ def add_episode_args(parser: argparse.ArgumentParser) -> None:
                        help="sim: a generated house; procthor: a ProcTHOR house (default sim)")
     group.add_argument("--goal", default=None,
                        help="goal category, e.g. bed, toilet, 'table lamp' (default bed)")
+    group.add_argument("--goals", default=None,
+                       help="multi-goal episode: comma-separated categories found in order, "
+                            "e.g. bed,toilet,bed (the generated house holds every one)")
     group.add_argument("--seed", type=int, default=0,
                        help="seed of the generated house and of the episode (default 0)")
     group.add_argument("--rooms", type=int, default=None,
@@ -60,40 +63,62 @@ class EpisodeSetup:
 def build_episode(args: argparse.Namespace, config: RunConfig) -> EpisodeSetup:
     """The house, the episode and a SimEnv ready to reset, or a ValueError naming the problem."""
     if args.episodes:
-        episode = _stored_episode(args)
-        house = resolve_scene(episode, args.houses, args.assets)
-    else:
-        goal = canonical_category(args.goal or "bed")
-        house, scene_id = _house_for(args, goal)
-        made = make_episodes([(scene_id, house)], per_house=1, seed=args.seed,
-                             categories=[goal], success_distance=config.episode.success_distance,
-                             resolution=config.sim.nav_resolution,
-                             body_radius=config.sim.body_radius)
-        if not made:
-            raise ValueError(
-                f"no reachable '{goal}' episode in house {house.house_id!r}; try another --seed"
-            )
-        episode = made[0]
-        episode.info["generator"] = {"num_rooms": args.rooms, "required_categories": [goal]}
+        return stored_episode_setup(_stored_episode(args), args.houses, args.assets, config)
+    goals = _goals(args)
+    goal = goals[0]
+    house, scene_id = _house_for(args, goals)
+    made = make_episodes([(scene_id, house)], per_house=1, seed=args.seed,
+                         categories=[goal], success_distance=config.episode.success_distance,
+                         resolution=config.sim.nav_resolution,
+                         body_radius=config.sim.body_radius)
+    if not made:
+        raise ValueError(
+            f"no reachable '{goal}' episode in house {house.house_id!r}; try another --seed"
+        )
+    episode = made[0]
+    episode.goal_categories = goals
+    episode.info["generator"] = {"num_rooms": args.rooms, "required_categories": goals}
     env = SimEnv(house, config.sim, success_distance=config.episode.success_distance)
     return EpisodeSetup(house, episode, env)
 
 
-def _house_for(args: argparse.Namespace, goal: str) -> tuple[House, str]:
+def stored_episode_setup(episode: ObjectNavEpisode, houses, assets,
+                         config: RunConfig) -> EpisodeSetup:
+    """The setup of an episode read from a file: its scene resolved (``houses`` / ``assets``
+    for ProcTHOR scenes), a fresh SimEnv. Raises SceneUnavailableError for Habitat scenes."""
+    house = resolve_scene(episode, houses, assets)
+    env = SimEnv(house, config.sim, success_distance=config.episode.success_distance)
+    return EpisodeSetup(house, episode, env)
+
+
+def _goals(args: argparse.Namespace) -> list[str]:
+    """--goals a,b,c (multi-goal) or --goal g, as vocabulary names (ValueError if unknown)."""
+    if getattr(args, "goals", None):
+        if args.goal:
+            raise ValueError("give either --goal or --goals, not both")
+        names = [g.strip() for g in args.goals.split(",") if g.strip()]
+        if not names:
+            raise ValueError(f"--goals {args.goals!r} names no category")
+        return [canonical_category(g) for g in names]
+    return [canonical_category(args.goal or "bed")]
+
+
+def _house_for(args: argparse.Namespace, goals: list[str]) -> tuple[House, str]:
     if args.env == "procthor":
         if not args.houses or not args.assets:
             raise ValueError("--env procthor needs --houses FILE and --assets FILE")
         from effinav.sim.procthor import load_procthor_house
 
         house = load_procthor_house(Path(args.houses), args.house_index, Path(args.assets))
-        if goal not in house.categories():
+        missing = [g for g in goals if g not in house.categories()]
+        if missing:
             present = ", ".join(sorted(house.categories()))
-            raise ValueError(f"ProcTHOR house {args.house_index} has no '{goal}'; it has: "
+            raise ValueError(f"ProcTHOR house {args.house_index} has no {missing}; it has: "
                              f"{present}")
         return house, procthor_scene_id(args.houses, args.house_index)
     from effinav.sim.procedural import generate_house
 
-    house = generate_house(args.seed, num_rooms=args.rooms, required_categories=(goal,))
+    house = generate_house(args.seed, num_rooms=args.rooms, required_categories=tuple(goals))
     return house, generated_scene_id(args.seed)
 
 

@@ -53,10 +53,20 @@ class EpisodeOutcome:
 
 def run_episode(
     env: Env, agent: Agent, episode, *, goal: str, episode_id: str, scene_id: str,
-    max_steps: int = 500, logger=None, first_step: int = 0,
+    max_steps: int = 500, logger=None, first_step: int = 0, on_step=None,
+    goals: list[str] | None = None,
 ) -> EpisodeOutcome:
     """Drive ``agent`` in ``env`` from ``env.reset(episode)`` until it stops, the step limit
-    is hit, the env runs out of frames, or Ctrl-C. Every step is handed to ``logger``.
+    is hit, the env runs out of frames, or Ctrl-C. Every step is handed to ``logger``, and to
+    ``on_step(step, observation, action, trace)`` when given (batch evaluation gathers its
+    failure evidence there without a logger); both see the final frame with action and trace
+    None when the step limit ends the episode.
+
+    ``goals`` (default: the episode's ``goal_categories``, else ``[goal]``) makes it a
+    multi-goal episode: each goal is a subtask with its own ``max_steps``, started where the
+    previous one stopped, with the agent's map and memory kept (GOAT-style). The outcome's
+    success is "every subtask succeeded", its SPL the mean over subtasks, and
+    ``extra["subtasks"]`` lists each one.
 
     The observation after the last action is logged too, so a recording shows where the agent
     ended up. Ctrl-C ends the episode cleanly, marked ``interrupted``; the caller decides
@@ -64,51 +74,113 @@ def run_episode(
     """
     if max_steps <= 0:
         raise ValueError(f"max_steps must be positive, got {max_steps}")
+    goals = list(goals or getattr(episode, "goal_categories", None) or [goal])
     observation = env.reset(episode)
-    agent.reset(goal)
-    geodesic = env.geodesic_distance()
-    path_length, collisions, steps = 0.0, 0, 0
+    agent.start_episode(goals)
+    total = _Totals(last_xy=_position(env, observation))
+    subtasks: list[dict] = []
     stop_reason = "max_steps"
-    last_xy = _position(env, observation)
+    first_geodesic = None
+    for index, subgoal in enumerate(goals):
+        if index > 0:
+            start_subtask = getattr(env, "start_subtask", None)
+            if start_subtask is not None:
+                start_subtask(subgoal)
+        agent.reset(subgoal)
+        geodesic = env.geodesic_distance()
+        first_geodesic = geodesic if index == 0 else first_geodesic
+        before = total.path_length
+        stop_reason, observation = _run_subtask(
+            env, agent, observation, total, max_steps, first_step, logger, on_step)
+        success = env.is_success()
+        if stop_reason == "interrupted":
+            success = False if success is not None else None
+        length = total.path_length - before
+        subtasks.append({
+            "goal": subgoal, "success": success,
+            "spl": spl_of(success, length, geodesic)
+            if success is not None and geodesic is not None else None,
+            "from_memory": bool(getattr(agent, "from_memory", False)),
+            "steps": total.steps, "path_length": round(length, 4),
+            "geodesic_distance": geodesic, "stop_reason": stop_reason,
+        })
+        if stop_reason in ("interrupted", "env_end"):
+            break
+    outcome = _outcome(episode_id, scene_id, goals, subtasks, total, first_geodesic,
+                       env.distance_to_goal(), stop_reason)
+    if logger is not None:
+        logger.log_outcome(outcome.as_json())
+    return outcome
+
+
+@dataclass
+class _Totals:
+    """Counters that run on across the subtasks of an episode."""
+
+    last_xy: tuple[float, float]
+    steps: int = 0
+    path_length: float = 0.0
+    collisions: int = 0
+
+
+def _run_subtask(env, agent, observation, total: _Totals, max_steps: int, first_step: int,
+                 logger, on_step):
+    """Steps until STOP, the subtask's step budget, the end of the env's frames or Ctrl-C;
+    returns (stop reason, last observation)."""
+    budget_end = total.steps + max_steps
     try:
-        while steps < max_steps:
+        while total.steps < budget_end:
             t0 = time.perf_counter()
             action, trace = agent.act(observation)
             agent_ms = (time.perf_counter() - t0) * 1000.0
+            step = first_step + total.steps
+            if on_step is not None:
+                on_step(step, observation, action, trace)
             if logger is not None:
-                logger.log_step(first_step + steps, observation, action, trace,
+                logger.log_step(step, observation, action, trace,
                                 metrics={"agent_step_ms": agent_ms,
                                          "distance_to_goal": env.distance_to_goal()})
             if action == Action.STOP:
-                stop_reason = "agent_stop"
-                break
+                return "agent_stop", observation
             try:
                 observation = env.step(action)
             except StopIteration:
-                stop_reason = "env_end"
-                break
-            steps += 1
-            collisions += int(observation.collided)
+                return "env_end", observation
+            total.steps += 1
+            total.collisions += int(observation.collided)
             xy = _position(env, observation)
-            path_length += math.dist(xy, last_xy)
-            last_xy = xy
-        else:
-            if logger is not None:
-                logger.log_step(first_step + steps, observation, None, None,
-                                metrics={"distance_to_goal": env.distance_to_goal()})
+            total.path_length += math.dist(xy, total.last_xy)
+            total.last_xy = xy
+        step = first_step + total.steps
+        if on_step is not None:
+            on_step(step, observation, None, None)
+        if logger is not None:
+            logger.log_step(step, observation, None, None,
+                            metrics={"distance_to_goal": env.distance_to_goal()})
+        return "max_steps", observation
     except KeyboardInterrupt:
-        stop_reason = "interrupted"
-    success = env.is_success()
-    if stop_reason == "interrupted":
-        success = False if success is not None else None
-    spl = spl_of(success, path_length, geodesic) if success is not None and geodesic else None
+        return "interrupted", observation
+
+
+def _outcome(episode_id, scene_id, goals, subtasks, total: _Totals, geodesic, distance,
+             stop_reason) -> EpisodeOutcome:
+    successes = [t["success"] for t in subtasks]
+    known = None not in successes and len(subtasks) == len(goals)
+    success = all(successes) if known else (False if False in successes else None)
+    spls = [t["spl"] for t in subtasks]
+    if len(goals) == 1:
+        spl = spls[0] if spls else None
+    else:
+        spl = sum(s or 0.0 for s in spls) / len(goals) if None not in spls else None
     outcome = EpisodeOutcome(
-        episode_id=episode_id, scene_id=scene_id, goal=goal, success=success, spl=spl,
-        steps=steps, path_length=path_length, geodesic_distance=geodesic,
-        collisions=collisions, distance_to_goal=env.distance_to_goal(), stop_reason=stop_reason,
+        episode_id=episode_id, scene_id=scene_id, goal=",".join(goals), success=success,
+        spl=spl, steps=total.steps, path_length=total.path_length, geodesic_distance=geodesic,
+        collisions=total.collisions, distance_to_goal=distance, stop_reason=stop_reason,
     )
-    if logger is not None:
-        logger.log_outcome(outcome.as_json())
+    if len(goals) > 1:
+        outcome.extra["subtasks"] = [
+            {k: t[k] for k in ("goal", "success", "spl", "from_memory")} for t in subtasks
+        ]
     return outcome
 
 

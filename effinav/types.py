@@ -164,5 +164,6 @@ class Observation:
             raise ValueError(f"observation rgb must be H x W x 3, got shape {self.rgb.shape}")
         if self.depth.shape != self.rgb.shape[:2]:
             raise ValueError(
-                f"observation depth shape {self.depth.shape} does not match rgb {self.rgb.shape[:2]}"
+                f"observation depth shape {self.depth.shape} does not match rgb "
+                f"{self.rgb.shape[:2]}"
             )

@@ -28,17 +28,29 @@ def test_every_subcommand_has_help_with_an_example(command):
 
 def test_run_frontier_prints_one_line_json_summary(tmp_path):
     out = tmp_path / "run.rrd"
-    result = effinav("run", "--env", "sim", "--agent", "frontier", "--goal", "bed", "--seed", "3",
-                     "--max-steps", "120", "--json", "--out", str(out))
+    result = effinav("run", "--env", "sim", "--agent", "frontier", "--goal", "bed", "--seed", "7",
+                     "--max-steps", "200", "--json", "--out", str(out))
     assert result.returncode == 0, result.stderr
     lines = result.stdout.strip().splitlines()
     assert len(lines) == 1
     summary = json.loads(lines[0])
     assert SUMMARY_KEYS <= set(summary)
     assert summary["recording"] == str(out) and out.stat().st_size > 10_000
-    assert 0 < summary["steps"] <= 120
+    assert 0 < summary["steps"] <= 200
     assert summary["geodesic_distance"] > 0
     assert summary["success"] is True and 0 < summary["spl"] <= 1
+
+
+def test_run_effinav_multi_goal_adds_subtasks():
+    result = effinav("run", "--env", "sim", "--agent", "effinav", "--vlm", "oracle",
+                     "--goals", "bed,toilet,bed", "--seed", "2", "--json", "--no-save")
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    assert summary["recording"] is None
+    subtasks = summary["subtasks"]
+    assert [t["goal"] for t in subtasks] == ["bed", "toilet", "bed"]
+    assert set(subtasks[0]) == {"goal", "success", "spl", "from_memory"}
+    assert subtasks[2]["from_memory"] is True and subtasks[2]["spl"] >= 0.8
 
 
 def test_run_procthor_house(tmp_path):

@@ -16,9 +16,17 @@ class Agent(ABC):
 
     name: str = "agent"
 
+    def start_episode(self, goals: list[str]) -> None:
+        """A new episode begins: forget the previous one. ``goals`` are all the categories
+        its subtasks will ask for, in order (one for ObjectNav), so that an agent with
+        memory knows what is worth remembering. The runner calls it before the first
+        ``reset``. Memoryless agents need nothing here."""
+        return None
+
     @abstractmethod
     def reset(self, goal: str) -> None:
-        """Start a new (sub)task: find ``goal``. Agents with memory keep it across resets."""
+        """Start a new (sub)task: find ``goal``. Within one episode an agent keeps its map
+        and memory across resets."""
 
     @abstractmethod
     def act(self, observation: Observation) -> tuple[Action, StepTrace]:

@@ -45,6 +45,11 @@ from effinav.vlm.vqa import ask_choice, ask_yes_no
 class EffiNavConfig:
     depth_threshold: float = 5.0
     """Pixels farther than this (metres), or with no return, form candidate regions."""
+    fallback_thresholds: tuple[float, ...] = (3.5, 2.5)
+    """When no region lies beyond ``depth_threshold``, try these nearer thresholds in turn.
+    The paper's 5 m suits Habitat's large scans; in rooms smaller than that, a doorway 3 m
+    away is still the way on, and without it every decision would be a frontier fallback.
+    Empty means the paper's fixed threshold."""
     min_region_fraction: float = 0.015
     """Smallest candidate region, as a fraction of the image."""
     prune_margin: float = 1.0
@@ -92,14 +97,17 @@ class EffiNavAgent(ExploringAgent):
     def _decide_region(self, observation: Observation, free: np.ndarray,
                        trace: StepTrace) -> ExplorationTarget | None:
         cfg = self.effinav
-        regions = find_candidates(observation.depth, cfg.depth_threshold,
-                                  min_area_fraction=cfg.min_region_fraction)
+        for threshold in (cfg.depth_threshold, *cfg.fallback_thresholds):
+            regions = find_candidates(observation.depth, threshold,
+                                      min_area_fraction=cfg.min_region_fraction)
+            if len(regions):
+                break
         trace.candidates = regions.labels
         if not len(regions):
             trace.reason = "no far region in view"
             return None
         spec = self.map.spec
-        projected = project_regions(regions, observation, spec, cfg.depth_threshold)
+        projected = project_regions(regions, observation, spec, threshold)
         offered = [i for i in regions.ids if len(projected[i])]
         if cfg.use_pruning:
             kept, dropped = prune_explored(projected, self.map.explored, spec, cfg.prune_margin)

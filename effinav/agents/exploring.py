@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from effinav.agents.base import Agent
+from effinav.agents.memory import ObjectMemory
 from effinav.agents.navigator import Navigator
 from effinav.mapping.config import MapConfig
 from effinav.mapping.frontiers import find_frontiers, nearest_frontier
@@ -56,6 +57,9 @@ class AgentConfig:
     """Choose a new exploration target after this many steps even if not yet reached."""
     replan_every: int = 10
     """Re-run A* to the current target at least this often (the map keeps changing)."""
+    squeeze_steps: int = 40
+    """When nothing is reachable with the clearance margin (a narrow passage), plan with the
+    bare body radius for this many steps before trying the margin again."""
     frontier_min_size: int = 5
     """Frontier clusters smaller than this many cells are ignored."""
     frontier_reach: float = 0.3
@@ -64,6 +68,10 @@ class AgentConfig:
     """Stop after this many consecutive steps with no reachable target at all, turning in
     place meanwhile (12 x 30 degrees: one more look all round before concluding that all
     reachable space is explored)."""
+    memory_every: int = 5
+    """Look for the episode's other goal categories every this many steps (object memory)."""
+    memory_merge_distance: float = 1.0
+    """Detections of one category closer than this (metres) are remembered as one object."""
     map: MapConfig = field(default_factory=MapConfig)
     """The agent's top-down map."""
 
@@ -77,6 +85,10 @@ def plannable(topdown: TopDownMap, radius: float) -> np.ndarray:
     return ~blocked & (topdown.free | ~topdown.explored)
 
 
+BUMP_WEIGHT = 5
+"""Hits a collision adds to each bumped cell: a few passing free views must not erase it."""
+
+
 class ExploringAgent(Agent):
     """Map, spin, explore, find, approach, stop. ``detector.detect(obs, goal)`` finds the goal."""
 
@@ -84,27 +96,38 @@ class ExploringAgent(Agent):
         self.config = config or AgentConfig()
         self.detector = detector
         self.goal = ""
-        self._new_map()
+        self.memory = ObjectMemory(self.config.memory_merge_distance)
+        self.remember: list[str] = []
+        self.start_episode([])
+        self.reset("")
 
-    def _new_map(self) -> None:
-        cfg = self.config
+    def start_episode(self, goals: list[str]) -> None:
         self.map: TopDownMap | None = None
+        self.memory.clear()
+        self.remember = list(dict.fromkeys(goals))
+        self.step_count = 0
+        self._last_memory_look = -10**9
+
+    def reset(self, goal: str) -> None:
+        """A new subtask: keep the map and the memory, drop the targets. The first subtask of
+        an episode spins; a goal already in memory is driven to directly."""
+        cfg = self.config
+        self.goal = goal
+        if goal and goal not in self.remember:
+            self.remember.append(goal)
         follower = FollowerConfig(turn_deg=cfg.turn_deg)
         radius = cfg.body_radius + cfg.clearance
         self.explorer = Navigator(radius, follower, cfg.replan_every)
         self.approacher = Navigator(radius, follower, cfg.replan_every)
-        self.step_count = 0
-        self.spins_left = cfg.spin_turns
+        self.spins_left = cfg.spin_turns if self.map is None else 0
         self.goal_xy: np.ndarray | None = None
+        self.from_memory = False
         self._frontiers: list = []
         self._explore_reason = ""
         self._steps_on_target = 0
         self._idle = 0
+        self._squeeze_steps = 0
         self._last_detect = -10**9
-
-    def reset(self, goal: str) -> None:
-        self.goal = goal
-        self._new_map()
 
     # -- the step -------------------------------------------------------------------------
     def act(self, observation: Observation) -> tuple[Action, StepTrace]:
@@ -113,16 +136,33 @@ class ExploringAgent(Agent):
         if self.map is None:
             self.map = TopDownMap(self.config.map)
         self.map.update(observation)
-        free = plannable(self.map, self.config.body_radius + self.config.clearance)
+        if observation.collided:
+            self._mark_bump(observation)
+        squeezing = self._squeeze_steps > 0
+        self._squeeze_steps = max(0, self._squeeze_steps - 1)
+        clearance = 0.0 if squeezing else self.config.clearance
+        free = plannable(self.map, self.config.body_radius + clearance)
         trace.timings_ms["map"] = (time.perf_counter() - t0) * 1000.0
         if observation.collided:
             trace.event("collision", "the last move was blocked", "INFO")
+        self._recall(observation, trace)
         self._look_for_goal(observation, trace)
+        self._look_for_others(observation)
         action = self._decide(observation, free, trace)
         self.step_count += 1
         self._fill_trace(trace, observation, free)
         trace.timings_ms["step"] = (time.perf_counter() - t0) * 1000.0
         return action, trace
+
+    def _mark_bump(self, observation: Observation) -> None:
+        """A blocked move means something is just ahead that the map may not hold (too low or
+        too close for the camera): mark a short arc in front of the body as obstacle, with
+        weight, so passing views do not clear it at once."""
+        pose = observation.pose
+        reach = self.config.body_radius + 0.5 * self.config.map.resolution
+        angles = pose.yaw + np.radians([-30.0, -15.0, 0.0, 15.0, 30.0])
+        arc = np.stack([pose.x + reach * np.cos(angles), pose.y + reach * np.sin(angles)], 1)
+        self.map.mark_obstacles_xy(np.repeat(arc, BUMP_WEIGHT, axis=0))
 
     def _decide(self, observation: Observation, free: np.ndarray, trace: StepTrace) -> Action:
         if self.spins_left > 0:
@@ -165,7 +205,11 @@ class ExploringAgent(Agent):
                 return status.action
             nav.clear()
         self._idle += 1
-        if self._idle >= self.config.max_idle_decisions:
+        if self._squeeze_steps == 0 and self.config.clearance > 0:
+            self._squeeze_steps = self.config.squeeze_steps
+            trace.event("no_path", "nothing reachable with the clearance margin; planning "
+                        f"with the bare body radius for {self.config.squeeze_steps} steps")
+        elif self._idle >= self.config.max_idle_decisions:
             trace.mode = "stop"
             trace.reason = "no reachable frontier or region left: explored all reachable space"
             return Action.STOP
@@ -181,7 +225,7 @@ class ExploringAgent(Agent):
         """The frontier nearest by path, ignoring frontier cells the agent already stands
         at: those stay frontiers until the camera looks their way, and choosing one again
         would be "arrived" at once, forever."""
-        frontiers = find_frontiers(self.map.explored, free, self.map.obstacle,
+        frontiers = find_frontiers(self.map.explored, self.map.free, self.map.obstacle,
                                    min_size=self.config.frontier_min_size)
         self._frontiers = frontiers
         spec = self.map.spec
@@ -193,7 +237,13 @@ class ExploringAgent(Agent):
             keep = np.hypot(*(frontier.cells - np.array(start)).T) > near
             if keep.any():
                 far_enough.append(dataclasses.replace(frontier, cells=frontier.cells[keep]))
-        best = nearest_frontier(far_enough, free, start)
+        # Frontiers come from the seen floor, not the inflated grid: a doorway glimpsed at an
+        # angle is a sliver narrower than the inflation. Its cells may be ends of a path (the
+        # navigator then drives to within reach of them over the inflated grid).
+        reachable = free.copy()
+        for frontier in far_enough:
+            reachable[frontier.cells[:, 0], frontier.cells[:, 1]] = True
+        best = nearest_frontier(far_enough, reachable, start)
         if best is None:
             return None
         x, y = spec.to_world(best.cell[0], best.cell[1])
@@ -214,6 +264,7 @@ class ExploringAgent(Agent):
         if not points:
             return
         merged = np.concatenate(points)
+        self.memory.add(self.goal, merged, self.step_count)
         if not approaching:
             trace.event("detector_fired", f"{self.goal} detected ({len(detections)} box(es)); "
                         "driving to it with no more exploration decisions", "INFO")
@@ -223,6 +274,36 @@ class ExploringAgent(Agent):
             self.goal_xy = np.concatenate([self.goal_xy, merged])[-2000:]
         self.approacher.set_target(self.goal_xy, self.config.reach_distance, self.goal)
         trace.goal_mask = np.any([d.mask for d in detections if d.mask is not None], axis=0)
+
+    def _recall(self, observation: Observation, trace: StepTrace) -> None:
+        """At the start of a subtask, a goal seen earlier in the episode becomes the target."""
+        if self.goal_xy is not None or self.from_memory:
+            return
+        known = self.memory.nearest(self.goal, observation.pose.xy)
+        if known is None:
+            return
+        self.from_memory = True
+        self.spins_left = 0
+        self.goal_xy = known.points.copy()
+        self.approacher.set_target(self.goal_xy, self.config.reach_distance, self.goal)
+        centre = known.centre
+        trace.event("memory_hit", f"{self.goal} remembered at ({centre[0]:.1f}, {centre[1]:.1f})"
+                    f", seen {known.sightings} time(s); driving there directly", "INFO")
+
+    def _look_for_others(self, observation: Observation) -> None:
+        """Remember the episode's other goal categories when they come into view (every
+        ``memory_every`` steps: a real detector costs a call per category)."""
+        others = [c for c in self.remember if c != self.goal]
+        if not others or self.step_count - self._last_memory_look < self.config.memory_every:
+            return
+        self._last_memory_look = self.step_count
+        for category in others:
+            for detection in self.detector.detect(observation, category):
+                if detection.mask is None:
+                    continue
+                points = goal_points(detection.mask, observation)
+                if len(points):
+                    self.memory.add(category, points, self.step_count)
 
     # -- trace ----------------------------------------------------------------------------
     def _fill_trace(self, trace: StepTrace, observation: Observation, free: np.ndarray) -> None:

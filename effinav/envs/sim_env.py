@@ -88,6 +88,13 @@ class SimEnv(Env):
         self.goal_category = None
         return self._restart(pose)
 
+    def start_subtask(self, category: str) -> None:
+        """Multi-goal episodes: the next goal is ``category``, measured from where the agent
+        stands now (its geodesic distance becomes that subtask's L*)."""
+        self.goal_category = category
+        self._start = self.kinematics.true_pose
+        self._distance_map = None
+
     def step(self, action: Action | str | int) -> Observation:
         if self._start is None:
             raise RuntimeError("SimEnv.step called before reset")

@@ -1,0 +1,182 @@
+"""The map-building agents in the built-in simulator: frontier baseline and EffiNav.
+
+Episodes are real: rendered frames, the real map and planner, the real VLM plumbing (oracle
+and replay backends), with outcomes judged by the simulator's success rule.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from app.runner import run_episode
+from effinav.agents.effinav_agent import EffiNavAgent
+from effinav.agents.frontier import FrontierAgent
+from effinav.envs.sim_env import SimEnv, room_at
+from effinav.episodes import make_episodes
+from effinav.perception.gt_detector import GroundTruthDetector
+from effinav.sim.house import Box, HouseObject
+from effinav.types import Pose
+from effinav.vlm.oracle import OracleVLM
+from effinav.vlm.replay import ReplayVLM
+from tests.sim_fixtures import box_room
+
+
+def generated_episode(seed: int, goal: str = "bed"):
+    from effinav.sim.procedural import generate_house
+
+    house = generate_house(seed, required_categories=(goal,))
+    episode = make_episodes([(f"generated/{seed}", house)], 1, seed, categories=[goal])[0]
+    return house, episode
+
+
+def run(agent, house, episode, max_steps=400, traces=None):
+    env = SimEnv(house)
+    if traces is not None:
+        original = agent.act
+
+        def act(observation):
+            action, trace = original(observation)
+            traces.append(trace)
+            return action, trace
+
+        agent.act = act
+    return run_episode(env, agent, episode, goal=episode.object_category,
+                       episode_id=episode.episode_id, scene_id=episode.scene_id,
+                       max_steps=max_steps)
+
+
+def oracle_for(house):
+    return OracleVLM(room_lookup=lambda x, y: getattr(room_at(house, x, y), "room_type", None))
+
+
+def test_frontier_agent_finds_the_bed():
+    house, episode = generated_episode(3)
+    outcome = run(FrontierAgent(GroundTruthDetector()), house, episode)
+    assert outcome.success is True and outcome.stop_reason == "agent_stop"
+    assert 0 < outcome.spl <= 1
+
+
+def test_goal_visible_from_the_start_succeeds_without_exploring():
+    bed = HouseObject(1, "bed", Box((3.2, 1.5, 0.3), (1.2, 1.8, 0.6)), room_id=0)
+    house = box_room(5.0, 3.0, [bed])
+    episode = make_episodes([("box", house)], 1, 0, categories=["bed"],
+                            geodesic_band=(0.0, 30.0))[0]
+    episode.start_pose = Pose(0.6, 1.5, 0.0)
+    traces = []
+    agent = EffiNavAgent(oracle_for(house), GroundTruthDetector())
+    agent.config.spin_turns = 0
+    outcome = run(agent, house, episode, traces=traces)
+    assert outcome.success is True
+    modes = [t.mode for t in traces]
+    assert "explore" not in modes and modes[-1] == "stop"
+    assert not any(t.exchanges for t in traces)  # found by the detector, no VLM decision
+    assert outcome.steps < 15
+
+
+def test_effinav_with_oracle_records_every_exchange_and_succeeds():
+    house, episode = generated_episode(6)
+    traces = []
+    agent = EffiNavAgent(oracle_for(house), GroundTruthDetector())
+    outcome = run(agent, house, episode, traces=traces)
+    assert outcome.success is True
+    exchanges = [e for t in traces for e in t.exchanges]
+    assert exchanges, "EffiNav should have asked the VLM at least once"
+    for ex in exchanges:
+        assert ex.module in ("ego", "check") and ex.images and ex.prompt
+        assert ex.raw_answer and ex.summary_answer is not None
+        assert ex.latency_s >= 0
+    ego = [e for e in exchanges if e.module == "ego"]
+    assert all(e.accepted and isinstance(e.parsed, int) for e in ego)
+    decisions = [t for t in traces if t.candidate_ids]
+    assert all(t.candidates is not None for t in decisions)
+    assert agent.vlm_calls == 2 * len(exchanges)
+
+
+def test_rejections_fall_back_to_the_nearest_frontier(tmp_path):
+    """Module b says no to everything: every candidate is dropped, then the frontier."""
+    answers = tmp_path / "answers.jsonl"
+    lines = []
+    for _ in range(40):
+        lines += [{"answer": "Area 1 looks best."}, {"answer": "1"},
+                  {"answer": "No, that area is already explored."}, {"answer": "no"}]
+    answers.write_text("".join(json.dumps(a) + "\n" for a in lines))
+    house, episode = generated_episode(6)
+    traces = []
+    agent = EffiNavAgent(ReplayVLM(answers), GroundTruthDetector())
+    run(agent, house, episode, max_steps=60, traces=traces)
+    kinds = [e.kind for t in traces for e in t.events]
+    assert "all_rejected" in kinds and "frontier_fallback" in kinds
+    checks = [e for t in traces for e in t.exchanges if e.module == "check"]
+    assert checks and all(e.parsed is False for e in checks)
+
+
+def test_exhausted_replay_file_falls_back_and_the_run_goes_on(tmp_path):
+    answers = tmp_path / "short.jsonl"
+    answers.write_text('{"answer": "2"}\n')
+    house, episode = generated_episode(6)
+    traces = []
+    outcome = run(EffiNavAgent(ReplayVLM(answers), GroundTruthDetector()), house, episode,
+                  max_steps=60, traces=traces)
+    assert outcome.steps > 20
+    events = [e for t in traces for e in t.events]
+    assert any(e.kind == "vlm_error" and "exhausted" in e.message for e in events)
+    assert any(e.kind == "frontier_fallback" for e in events)
+
+
+def test_module_c_dilates_an_unreachable_destination():
+    house, episode = generated_episode(3)
+    env = SimEnv(house)
+    agent = EffiNavAgent(oracle_for(house), GroundTruthDetector())
+    agent.reset("bed")
+    observation = env.reset(episode)
+    agent.act(observation)
+    spec = agent.map.spec
+    free = np.zeros(spec.shape, bool)
+    row, col = spec.to_cell(observation.pose.x, observation.pose.y)
+    free[row - 3:row + 4, col - 3:col + 20] = True
+    target_xy = np.array(spec.to_world(row, col + 24))[None, :]  # 4 cells past free space
+    agent.effinav.destination_dilations = 2
+    assert agent.destination(target_xy, free, observation) is None
+    agent.effinav.destination_dilations = 5
+    dest = agent.destination(target_xy, free, observation)
+    assert dest is not None
+    r, c = spec.to_cell(dest[0], dest[1])
+    assert free[r, c] and c == col + 19
+
+
+def test_stop_is_the_last_action():
+    house, episode = generated_episode(4)
+    traces = []
+    outcome = run(FrontierAgent(GroundTruthDetector()), house, episode, traces=traces)
+    assert outcome.stop_reason == "agent_stop" and traces[-1].mode == "stop"
+
+
+def test_multi_goal_repeat_is_driven_to_from_memory():
+    from effinav.sim.procedural import generate_house
+
+    goals = ["bed", "toilet", "bed"]
+    house = generate_house(2, required_categories=tuple(goals))
+    episode = make_episodes([("generated/2", house)], 1, 2, categories=["bed"])[0]
+    episode.goal_categories = goals
+    outcome = run(EffiNavAgent(oracle_for(house), GroundTruthDetector()), house, episode)
+    subtasks = outcome.extra["subtasks"]
+    assert [t["goal"] for t in subtasks] == goals
+    assert all(t["success"] for t in subtasks)
+    repeat = subtasks[2]
+    assert repeat["from_memory"] is True and repeat["spl"] >= 0.8
+    assert subtasks[0]["from_memory"] is False
+
+
+def test_object_memory_merges_nearby_sightings():
+    from effinav.agents.memory import ObjectMemory
+
+    memory = ObjectMemory(merge_distance=1.0)
+    memory.add("bed", np.array([[1.0, 1.0], [1.2, 1.0]]), step=3)
+    memory.add("bed", np.array([[1.5, 1.1]]), step=9)
+    memory.add("bed", np.array([[5.0, 5.0]]), step=12)
+    memory.add("toilet", np.array([[1.1, 1.0]]), step=12)
+    assert len(memory.of("bed")) == 2 and memory.of("bed")[0].sightings == 2
+    assert memory.nearest("bed", (4.0, 4.0)).first_step == 12
+    assert memory.nearest("sofa", (0, 0)) is None
