@@ -20,7 +20,7 @@ import numpy as np
 import rerun as rr
 
 from effinav.grid import GridSpec
-from effinav.trace import StepTrace
+from effinav.trace import Event, StepTrace
 from effinav.types import Action, Observation
 
 MODE_COLOURS = {
@@ -35,43 +35,59 @@ CANDIDATE_COLOURS = [
     (145, 30, 180), (70, 240, 240), (240, 50, 230), (210, 245, 60), (250, 190, 212),
 ]
 JPEG_QUALITY = 80
+MAP_CLASSES = [(0, "unknown", (128, 128, 128)), (1, "explored", (200, 200, 200)),
+               (2, "free", (245, 245, 245)), (3, "obstacle", (30, 30, 30))]
+"""map/occupancy is a segmentation image of these classes, not an RGB PNG: it costs about
+0.2 ms a step instead of 5 (no colouring, no PNG encoding on the agent's thread), the
+recording's LZ4 packs it smaller than the PNG was (1.9 against 2.5 KB a step), and hovering a
+cell in the viewer names its class."""
 
 
 def encode_jpeg(rgb: np.ndarray) -> bytes:
-    ok, buf = cv2.imencode(".jpg", rgb[:, :, ::-1], [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY])
+    """JPEG of an RGB array. The BGR copy is made by cvtColor: handing OpenCV the reversed
+    view ``rgb[:, :, ::-1]`` instead triples the cost (1.5 against 0.5 ms at 640 x 480)."""
+    bgr = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2BGR)
+    ok, buf = cv2.imencode(".jpg", bgr, [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY])
     if not ok:
         raise ValueError("could not JPEG-encode an image")
     return buf.tobytes()
 
 
-def encode_png(image: np.ndarray) -> bytes:
-    if image.ndim == 3:
-        image = image[:, :, ::-1]
-    ok, buf = cv2.imencode(".png", image, [cv2.IMWRITE_PNG_COMPRESSION, 1])
-    if not ok:
-        raise ValueError("could not PNG-encode an image")
-    return buf.tobytes()
+DEPTH_PNG_PARAMS = [cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_UP,
+                    cv2.IMWRITE_PNG_COMPRESSION, 1]
+"""The "up" row predictor and the fastest zlib level: on 640 x 480 sim depth 1.2 ms and 10 KB,
+against 3.4 ms and 5 KB for OpenCV's default adaptive filtering and 1.8 ms and 5 KB for Paeth
+with run-length coding. Time is the scarcer budget (app/bench_logging.py measures both). RVL was
+rejected: it spends at least a nibble per pixel, 150 KB on a frame PNG stores in 10 KB. Depth
+with 1 % Gaussian noise costs about 350 KB a frame in any of them: noise does not compress."""
 
 
 def depth_png(depth: np.ndarray) -> bytes:
     """Lossless to the millimetre: uint16 mm in a PNG (0 stays 'no return')."""
-    finite = np.nan_to_num(depth, nan=0.0, posinf=0.0, neginf=0.0)
-    mm = np.clip(np.rint(finite * 1000.0), 0, 65535).astype(np.uint16)
-    ok, buf = cv2.imencode(".png", mm, [cv2.IMWRITE_PNG_COMPRESSION, 1])
+    mm = depth * 1000.0  # one temporary, converted in place (a third faster than chaining)
+    np.nan_to_num(mm, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
+    np.clip(mm, 0.0, 65535.0, out=mm)
+    np.rint(mm, out=mm)
+    ok, buf = cv2.imencode(".png", mm.astype(np.uint16), DEPTH_PNG_PARAMS)
     if not ok:
         raise ValueError("could not PNG-encode a depth image")
     return buf.tobytes()
 
 
-def map_image(layers) -> np.ndarray:
-    """North-up RGB of the agent map: unknown mid grey, explored light grey, free white,
-    obstacles near black."""
-    obstacle, free, explored = layers.obstacle, layers.free, layers.explored
-    img = np.full(obstacle.shape + (3,), 128, np.uint8)
-    img[explored] = (200, 200, 200)
-    img[free] = (245, 245, 245)
-    img[obstacle] = (30, 30, 30)
-    return img[::-1]
+def semantic_ids(semantic: np.ndarray, categories: int) -> np.ndarray:
+    """Class ids for camera/semantic: category k is k + 1 and 0 is "none" (-1 in the sim's
+    image), in the narrowest type that holds them: a byte per pixel halves what the
+    recording's LZ4 has to pack, and these 640 x 480 images are its biggest load."""
+    dtype = np.uint8 if categories < 255 else np.uint16
+    return (semantic + 1).astype(dtype)
+
+
+def map_classes(layers) -> np.ndarray:
+    """North-up uint8 class image of the agent map (MAP_CLASSES): later layers win."""
+    classes = layers.explored.astype(np.uint8)
+    classes[layers.free] = 2
+    classes[layers.obstacle] = 3
+    return classes[::-1]
 
 
 def to_map_pixels(spec: GridSpec, xy: np.ndarray) -> np.ndarray:
@@ -89,8 +105,10 @@ class EpisodeLogger:
         self.rec = stream
         self.category_names = category_names
         self._last_mode: str | None = None
+        self._last_reason: str | None = None
         self._path_length = 0.0
         self._last_pose = None
+        self._shown: set[str] = set()
 
     # -- static ---------------------------------------------------------------------------
     def log_static(self, description: str, observation: Observation, info: dict) -> None:
@@ -111,8 +129,10 @@ class EpisodeLogger:
             from effinav.sim.categories import category_color
 
             rec.log("camera/semantic", rr.AnnotationContext(
-                [(i, name, category_color(name)) for i, name in enumerate(self.category_names)]
-            ), static=True)
+                [(0, "none", (0, 0, 0, 0))]
+                + [(i + 1, name, category_color(name))
+                   for i, name in enumerate(self.category_names)]), static=True)
+        rec.log("map/occupancy", rr.AnnotationContext(MAP_CLASSES), static=True)
         rec.log("agent/mode", rr.StateConfiguration(
             values=list(MODE_COLOURS), labels=list(MODE_COLOURS),
             colors=[c + (255,) for c in MODE_COLOURS.values()]), static=True)
@@ -132,8 +152,8 @@ class EpisodeLogger:
         rec.log("camera/depth", rr.EncodedDepthImage(depth_png(observation.depth),
                                                      media_type="image/png", meter=1000.0))
         if observation.semantic is not None and self.category_names:
-            rec.log("camera/semantic", rr.SegmentationImage(
-                np.where(observation.semantic < 0, 0, observation.semantic).astype(np.uint16)))
+            rec.log("camera/semantic", rr.SegmentationImage(semantic_ids(
+                observation.semantic, len(self.category_names))))
         pose = observation.pose
         if self._last_pose is not None:
             self._path_length += float(np.hypot(pose.x - self._last_pose.x,
@@ -143,8 +163,7 @@ class EpisodeLogger:
             self._log_trace(trace, observation)
         if action is not None:
             rec.log("agent/action", rr.TextLog(action.name.lower(), level="INFO"))
-        if observation.collided:
-            rec.log("log", rr.TextLog("collision: the last move was blocked", level="WARN"))
+        self._log_events(step_events(trace, observation))
         values = {"path_length": self._path_length}
         values.update(metrics or {})
         if trace is not None:
@@ -162,35 +181,58 @@ class EpisodeLogger:
             rec.log("agent/mode", rr.StateChange(state=trace.mode))
             rec.log("log", rr.TextLog(f"mode -> {trace.mode}: {trace.reason}", level="INFO"))
             self._last_mode = trace.mode
-        rec.log("agent/reason", rr.TextDocument(trace.reason or ""))
-        for event in trace.events:
-            rec.log("log", rr.TextLog(f"[{event.kind}] {event.message}", level=event.level))
-        if trace.candidates is not None:
-            rec.log("camera/candidates", rr.SegmentationImage(trace.candidates.astype(np.uint16)))
-            if trace.candidate_centres:
-                rec.log("camera/candidates/labels", rr.Points2D(
-                    np.asarray(trace.candidate_centres, dtype=np.float32),
-                    labels=[str(i) for i in trace.candidate_ids],
-                    class_ids=trace.candidate_ids, radii=4.0))
-        if trace.detections:
-            rec.log("camera/detections", rr.Boxes2D(
-                array=np.asarray([d.box for d in trace.detections], dtype=np.float32),
-                array_format=rr.Box2DFormat.XYXY,
-                labels=[f"{d.label} {d.score:.2f}" for d in trace.detections]))
-        if trace.goal_mask is not None:
-            rec.log("camera/goal_mask", rr.SegmentationImage(trace.goal_mask.astype(np.uint8)))
+        if trace.reason != self._last_reason:  # the viewer shows the latest either way
+            rec.log("agent/reason", rr.TextDocument(trace.reason or ""))
+            self._last_reason = trace.reason
+        candidates = trace.candidates
+        self._log_or_clear("camera/candidates", None if candidates is None else
+                           rr.SegmentationImage(np.minimum(candidates, 255).astype(np.uint8)))
+        if candidates is not None and trace.candidate_centres:
+            rec.log("camera/candidates/labels", rr.Points2D(
+                np.asarray(trace.candidate_centres, dtype=np.float32),
+                labels=[str(i) for i in trace.candidate_ids],
+                class_ids=trace.candidate_ids, radii=4.0))
+        self._log_or_clear("camera/detections", rr.Boxes2D(
+            array=np.asarray([d.box for d in trace.detections], dtype=np.float32),
+            array_format=rr.Box2DFormat.XYXY,
+            labels=[f"{d.label} {d.score:.2f}" for d in trace.detections],
+        ) if trace.detections else None)
+        self._log_or_clear("camera/goal_mask", None if trace.goal_mask is None
+                           else rr.SegmentationImage(trace.goal_mask.astype(np.uint8)))
         for ex in trace.exchanges:
             self._log_exchange(ex)
         if trace.map is not None:
             self._log_map(trace, observation)
 
+    def _log_or_clear(self, path: str, archetype) -> None:
+        """Log ``archetype``, or clear ``path`` once when a step has none: a detection, a
+        candidate set or a path from an earlier step must not linger over a later one."""
+        if archetype is not None:
+            self.rec.log(path, archetype)
+            self._shown.add(path)
+        elif path in self._shown:
+            self.rec.log(path, rr.Clear(recursive=True))
+            self._shown.discard(path)
+
+    def _log_events(self, events: list[Event]) -> None:
+        """Each event as a "[kind] message" line for people, and all of the step's events as
+        one structured ``events`` row (kind / level / message) for `effinav inspect`."""
+        if not events:
+            return
+        for event in events:
+            self.rec.log("log", rr.TextLog(f"[{event.kind}] {event.message}", level=event.level))
+        self.rec.log("events", rr.DynamicArchetype("Event", components={
+            "kind": [e.kind for e in events], "level": [e.level for e in events],
+            "message": [e.message for e in events]}))
+
     def _log_exchange(self, ex) -> None:
         module = getattr(ex, "module", "vlm")
         base = f"vlm/{module}"
         images = getattr(ex, "images", None) or []
-        if images:
-            self.rec.log(f"{base}/image", rr.EncodedImage(contents=encode_jpeg(images[0]),
-                                                          media_type="image/jpeg"))
+        for index, image in enumerate(images):
+            path = f"{base}/image" if index == 0 else f"{base}/image_{index + 1}"
+            self.rec.log(path, rr.EncodedImage(contents=encode_jpeg(image),
+                                               media_type="image/jpeg"))
         self.rec.log(f"{base}/prompt", rr.TextDocument(str(getattr(ex, "prompt", ""))))
         record = exchange_record(ex)
         self.rec.log(f"{base}/answer", rr.TextDocument(json.dumps(record, indent=2)))
@@ -203,8 +245,8 @@ class EpisodeLogger:
     def _log_map(self, trace: StepTrace, observation: Observation) -> None:
         rec = self.rec
         spec = trace.map.spec
-        rec.log("map/occupancy", rr.EncodedImage(contents=encode_png(map_image(trace.map)),
-                                                 media_type="image/png", draw_order=0.0))
+        rec.log("map/occupancy", rr.SegmentationImage(map_classes(trace.map), opacity=1.0,
+                                                      draw_order=0.0))
         rec.log("map/explored", rr.Scalars(float(trace.map.explored.sum()) * spec.resolution**2))
         pose = observation.pose
         agent_px = to_map_pixels(spec, [[pose.x, pose.y]])
@@ -213,16 +255,14 @@ class EpisodeLogger:
                                          draw_order=10.0))
         rec.log("map/agent/heading", rr.Arrows2D(origins=agent_px, vectors=heading,
                                                  colors=(0, 90, 255), draw_order=10.0))
-        if trace.frontiers is not None and len(trace.frontiers):
-            rec.log("map/frontiers", rr.Points2D(to_map_pixels(spec, trace.frontiers), radii=1.5,
-                                                 colors=(160, 32, 240), draw_order=5.0))
-        else:
-            rec.log("map/frontiers", rr.Clear(recursive=False))
-        if trace.path is not None and len(trace.path) > 1:
-            rec.log("map/path", rr.LineStrips2D([to_map_pixels(spec, trace.path)],
-                                                colors=(255, 60, 60), draw_order=8.0))
-        else:
-            rec.log("map/path", rr.Clear(recursive=False))
+        has_frontiers = trace.frontiers is not None and len(trace.frontiers)
+        self._log_or_clear("map/frontiers", rr.Points2D(
+            to_map_pixels(spec, trace.frontiers), radii=1.5, colors=(160, 32, 240),
+            draw_order=5.0) if has_frontiers else None)
+        has_path = trace.path is not None and len(trace.path) > 1
+        self._log_or_clear("map/path", rr.LineStrips2D(
+            [to_map_pixels(spec, trace.path)], colors=(255, 60, 60), draw_order=8.0,
+        ) if has_path else None)
         if trace.destination is not None:
             rec.log("map/destination", rr.Points2D(to_map_pixels(spec, [trace.destination]),
                                                    radii=3.0, colors=(255, 140, 0),
@@ -235,6 +275,9 @@ class EpisodeLogger:
         """The episode result, as a static document `effinav inspect` reads back."""
         self.rec.log("episode/outcome", rr.TextDocument(json.dumps(outcome, indent=2)),
                      static=True)
+        if outcome.get("stop_reason") == "interrupted":
+            self.rec.log("agent/mode", rr.StateChange(state="interrupted"))
+            self._log_events([Event("interrupted", "the episode was stopped (Ctrl-C)", "WARN")])
         level = "INFO" if outcome.get("success") else "WARN"
         self.rec.log("log", rr.TextLog(f"episode ended: {json.dumps(outcome)}", level=level))
 
@@ -243,13 +286,37 @@ class EpisodeLogger:
 
 
 def exchange_record(ex) -> dict:
-    """The JSON-ready fields of a VQA exchange (no images: those go to their own entity)."""
+    """The JSON-ready fields of a VQA exchange. Images go to their own entities; ``images``
+    counts them, so a reader can pair each exchange with its image rows."""
     fields = ("module", "raw_answer", "summary_prompt", "summary_answer", "parsed", "accepted",
-              "reason", "retries", "latency_s", "error", "candidate")
+              "reason", "retries", "latency_s", "error", "candidate", "anomalies")
     record = {}
     for name in fields:
         if hasattr(ex, name):
             value = getattr(ex, name)
-            record[name] = value if isinstance(value, (str, int, float, bool, type(None))) \
-                else str(value)
+            if isinstance(value, (list, tuple)):
+                record[name] = [str(item) for item in value]
+            elif isinstance(value, (str, int, float, bool, type(None))):
+                record[name] = value
+            else:
+                record[name] = str(value)
+    record["images"] = len(getattr(ex, "images", None) or [])
     return record
+
+
+def step_events(trace: StepTrace | None, observation: Observation) -> list[Event]:
+    """The agent's events plus the anomalies the logger can see for itself: every rejected
+    VLM answer (unparseable_answer), a VLM failure (vlm_error) and a blocked move (collision),
+    each only when the agent did not already report that kind this step."""
+    events = list(trace.events) if trace is not None else []
+    reported = {event.kind for event in events}
+    for ex in trace.exchanges if trace is not None else []:
+        module = getattr(ex, "module", "vlm")
+        if "unparseable_answer" not in reported:
+            events += [Event("unparseable_answer", f"vlm {module}: {line}")
+                       for line in getattr(ex, "anomalies", None) or []]
+        if getattr(ex, "error", None) and "vlm_error" not in reported:
+            events.append(Event("vlm_error", f"vlm {module}: {ex.error}"))
+    if observation.collided and "collision" not in reported:
+        events.append(Event("collision", "the last move was blocked"))
+    return events

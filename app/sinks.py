@@ -1,9 +1,11 @@
 """Where a recording goes: a file, a running viewer, a served gRPC + web viewer, or several.
 
 The flags follow ``rr.script_add_args`` (``--save`` is spelled ``--out`` here, as every
-effinav command writes a file by default). Serving binds 127.0.0.1 unless ``--bind`` asks for
-another address, and the server keeps at most ``--server-memory-limit`` of data, dropping the
-oldest first, so a long live run cannot eat the machine.
+effinav command writes a file by default). Serving binds the gRPC server, which holds the
+data, to 127.0.0.1 unless ``--bind`` asks for another address, and it keeps at most
+``--server-memory-limit`` of data, dropping the oldest first, so a long live run cannot eat the
+machine. The SDK's web-viewer HTTP server (static viewer files, no data) cannot be bound and
+listens on every interface; ``effinav replay --serve`` uses the viewer binary, which binds both.
 """
 
 from __future__ import annotations
@@ -55,6 +57,11 @@ class SinkOptions:
     web_port: int = 9090
     server_memory_limit: str = "512MiB"
 
+    @property
+    def any(self) -> bool:
+        """Whether any sink is asked for (``--no-save`` alone records nothing)."""
+        return self.out is not None or bool(self.connect) or self.serve
+
     @classmethod
     def from_args(cls, args: argparse.Namespace, default_name: str | None) -> SinkOptions:
         out = getattr(args, "out", None)
@@ -94,9 +101,9 @@ def open_recording(recording_id: str, options: SinkOptions, blueprint=None) -> r
         )
     if not sinks:
         raise ValueError("no recording sink: give --out, --connect or --serve")
+    # The default blueprint goes to every sink once; sending it again would store a second
+    # blueprint in the file, and a viewer keeps any layout the user has changed since.
     stream.set_sinks(*sinks, default_blueprint=blueprint)
-    if blueprint is not None:
-        stream.send_blueprint(blueprint, make_active=True, make_default=True)
     if options.serve:
         host = "127.0.0.1" if options.bind in ("0.0.0.0", "::") else options.bind
         rr.serve_web_viewer(

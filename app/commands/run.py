@@ -48,29 +48,40 @@ def run_from_args(args, config: RunConfig, run_name: str):
     """Build the episode and the agent from ``args``, run it, record it; shared with demo."""
     setup = build_episode(args, config)
     agent = build_agent(args, config, room_lookup=setup.room_lookup)
-    episode = setup.episode
     sinks = SinkOptions.from_args(args, default_name=f"{run_name}-{setup.recording_name}")
-    stream = open_recording(f"{run_name}/{episode.scene_id}/{episode.episode_id}", sinks,
-                            blueprint=episode_blueprint())
-    from effinav.sim.categories import CATEGORIES
+    outcome = run_recorded(setup, agent, config, run_name, sinks if sinks.any else None)
+    if outcome.stop_reason == "interrupted":
+        print("interrupted: the episode was ended and marked interrupted", file=sys.stderr)
+    return outcome
 
-    logger = EpisodeLogger(stream, category_names=list(CATEGORIES))
-    first = setup.env.reset(episode)
-    logger.log_static(_description(run_name, setup, config), first, {
-        "episode_id": episode.episode_id, "scene_id": episode.scene_id,
-        "goal": episode.object_category, "agent": run_name, "config": to_dict(config),
-    })
+
+def run_recorded(setup, agent, config: RunConfig, run_name: str, sinks: SinkOptions | None,
+                 on_step=None):
+    """Run one built episode, recording it to ``sinks`` (nothing when None); the one path
+    from a setup to an outcome that ``effinav run``, demo and batch evaluation share."""
+    episode = setup.episode
+    logger = None
+    if sinks is not None:
+        stream = open_recording(f"{run_name}/{episode.scene_id}/{episode.episode_id}", sinks,
+                                blueprint=episode_blueprint())
+        from effinav.sim.categories import CATEGORIES
+
+        logger = EpisodeLogger(stream, category_names=list(CATEGORIES))
+        first = setup.env.reset(episode)
+        logger.log_static(_description(run_name, setup, config), first, {
+            "episode_id": episode.episode_id, "scene_id": episode.scene_id,
+            "goal": episode.object_category, "agent": run_name, "config": to_dict(config),
+        })
     try:
         outcome = run_episode(
             setup.env, agent, episode, goal=episode.object_category,
             episode_id=episode.episode_id, scene_id=episode.scene_id,
-            max_steps=config.episode.max_steps, logger=logger,
+            max_steps=config.episode.max_steps, logger=logger, on_step=on_step,
         )
     finally:
-        logger.close()
-    outcome.recording = str(sinks.out) if sinks.out else None
-    if outcome.stop_reason == "interrupted":
-        print("interrupted: the episode was ended and marked interrupted", file=sys.stderr)
+        if logger is not None:
+            logger.close()
+    outcome.recording = str(sinks.out) if sinks is not None and sinks.out else None
     return outcome
 
 

@@ -1,0 +1,135 @@
+"""``effinav compare``: two runs side by side in one recording, and where they part ways.
+
+Both recordings are re-logged chunk by chunk under ``a/`` and ``b/`` (Rerun's
+``Chunk.with_entity_path``: rows, timelines and data untouched), so their ``step`` timelines
+line up and one scrub moves both; the split blueprint shows them next to each other with their
+curves overlaid. The summary says how each ended (outcome, steps, path length) and the first
+step where the decisions diverge: a different action, or a VLM exchange that chose otherwise.
+It is also logged, as markdown, at ``compare/summary``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import rerun as rr
+
+from app.blueprint import COMPARED_METRICS, compare_blueprint
+from app.commands.common import add_parser
+from app.recording_reader import Recording, actions, exchanges, last_scalar, outcome
+from app.sinks import APPLICATION_ID, safe_name
+
+SIDES = ("a", "b")
+SUMMARY_CONTENT = ["/agent/action", "/vlm/**", "/episode/outcome", "/metrics/path_length"]
+"""All a summary reads; only a side-by-side file needs every image of both runs."""
+SIDE_COLOURS = {"a": (31, 119, 180), "b": (255, 127, 14)}
+
+
+def register(sub) -> None:
+    parser = add_parser(
+        sub, "compare", "Put two recordings side by side and find where they diverge.",
+        "effinav compare recordings/frontier-a.rrd recordings/effinav-a.rrd --out /tmp/ab.rrd",
+    )
+    parser.add_argument("a", metavar="A.rrd", help="first recording (shown under a/)")
+    parser.add_argument("b", metavar="B.rrd", help="second recording (shown under b/)")
+    parser.add_argument("--out", metavar="C.rrd",
+                        help="side-by-side recording to write (default: none, summary only)")
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    parser.set_defaults(handler=main)
+
+
+def main(args) -> int:
+    content = None if args.out else SUMMARY_CONTENT
+    runs = (Recording(args.a, content), Recording(args.b, content))
+    summary = compare(*runs)
+    if args.out:
+        write_side_by_side(runs, summary, Path(args.out))
+        summary["recording"] = args.out
+    print(json.dumps(summary, default=str) if args.json else summary_markdown(summary))
+    return 0
+
+
+def compare(a: Recording, b: Recording) -> dict:
+    """Outcome, steps and path length of each run, and their first divergent step."""
+    return {
+        "a": run_facts(a), "b": run_facts(b),
+        "first_divergence": first_divergence(a, b),
+    }
+
+
+def run_facts(recording: Recording) -> dict:
+    result = outcome(recording) or {}
+    path_length = result.get("path_length")
+    if path_length is None:
+        path_length = last_scalar(recording, "metrics/path_length")
+    return {
+        "file": str(recording.path), "recording_id": recording.recording_id,
+        "success": result.get("success"), "stop_reason": result.get("stop_reason"),
+        "spl": result.get("spl"), "steps": result.get("steps", len(actions(recording))),
+        "path_length": path_length,
+    }
+
+
+def decisions(recording: Recording) -> dict[int, dict]:
+    """step -> what was decided there: the action and each VLM exchange's verdict."""
+    found: dict[int, dict] = {step: {"action": action}
+                              for step, action in actions(recording).items()}
+    for exchange in exchanges(recording):
+        verdict = {"module": exchange["module"], "parsed": exchange.get("parsed"),
+                   "accepted": exchange.get("accepted")}
+        found.setdefault(exchange["step"], {}).setdefault("vlm", []).append(verdict)
+    return found
+
+
+def first_divergence(a: Recording, b: Recording) -> dict | None:
+    """The first step whose decisions differ (or that only one run reached), else None."""
+    left, right = decisions(a), decisions(b)
+    for step in sorted(set(left) | set(right)):
+        mine, theirs = left.get(step), right.get(step)
+        if mine is None or theirs is None:
+            return {"step": step, "what": "only one run got here", "a": mine, "b": theirs}
+        for what in ("vlm", "action"):
+            if mine.get(what) != theirs.get(what):
+                return {"step": step, "what": what, "a": mine.get(what), "b": theirs.get(what)}
+    return None
+
+
+def write_side_by_side(runs: tuple[Recording, Recording], summary: dict, out: Path) -> None:
+    """Both runs under a/ and b/ in one .rrd, with the split blueprint and the summary."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    ids = "-".join(safe_name(run.recording_id) for run in runs)
+    stream = rr.RecordingStream(APPLICATION_ID, recording_id=f"compare/{ids}")
+    stream.set_sinks(rr.FileSink(str(out)), default_blueprint=compare_blueprint(*SIDES))
+    for side, run in zip(SIDES, runs, strict=True):
+        rr.send_chunks(
+            [chunk.with_entity_path(f"/{side}{chunk.entity_path}") for chunk in run.chunks()
+             if not chunk.entity_path.startswith("/__properties")],
+            recording=stream,
+        )
+        for name in COMPARED_METRICS:  # overlaid curves: one colour per run, named by run
+            stream.log(f"{side}/metrics/{name}", rr.SeriesLines(
+                colors=[SIDE_COLOURS[side]], names=[f"{side}: {name}"]), static=True)
+    stream.log("compare/summary", rr.TextDocument(summary_markdown(summary),
+                                                  media_type="text/markdown"), static=True)
+    stream.flush()
+    stream.disconnect()  # closes the file with its footer: readers need not scan it
+
+
+def summary_markdown(summary: dict) -> str:
+    lines = ["# Comparison", "", "| | a | b |", "| --- | --- | --- |"]
+    for key in ("recording_id", "success", "stop_reason", "spl", "steps", "path_length"):
+        cells = [_cell(summary[side].get(key)) for side in SIDES]
+        lines.append(f"| {key} | {cells[0]} | {cells[1]} |")
+    divergence = summary["first_divergence"]
+    lines.append("")
+    if divergence is None:
+        lines.append("The runs took the same decisions at every step.")
+    else:
+        lines += [f"**First divergence at step {divergence['step']}** ({divergence['what']}):",
+                  f"* a: `{json.dumps(divergence['a'])}`", f"* b: `{json.dumps(divergence['b'])}`"]
+    return "\n".join(lines) + "\n"
+
+
+def _cell(value) -> str:
+    return f"{value:.3f}" if isinstance(value, float) else str(value)

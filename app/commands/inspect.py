@@ -1,0 +1,123 @@
+"""``effinav inspect``: what a recording says happened, without opening the viewer.
+
+Every VLM exchange (step, module, answer, parsed value, accepted, retries, latency), every
+anomaly or notable event, and the episode outcome, read back from the .rrd itself. ``--step N
+--dump DIR`` writes the exact images the VLM was sent at step N, and the camera frame, as PNG
+files, with that step's exchanges as JSON: enough to re-ask the question outside the agent.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from app.commands.common import add_parser
+from app.recording_reader import (
+    Recording,
+    camera_rgb,
+    events,
+    exchanges,
+    outcome,
+    vlm_images,
+)
+
+SUMMARY_CONTENT = ["/vlm/**", "/events", "/episode/outcome", "/camera/rgb"]
+"""What a listing needs; depth, segmentation and map images stay on disk."""
+
+
+def register(sub) -> None:
+    parser = add_parser(
+        sub, "inspect", "List a recording's VLM exchanges, anomalies and outcome.",
+        "effinav inspect recordings/frontier-generated_3-0.rrd --step 12 --dump /tmp/step12",
+    )
+    parser.add_argument("recording", metavar="FILE.rrd", help="recording to read")
+    parser.add_argument("--json", action="store_true",
+                        help='print {"exchanges": [...], "anomalies": [...], "outcome": {...}}')
+    parser.add_argument("--step", type=int, help="only this step")
+    parser.add_argument("--dump", metavar="DIR",
+                        help="with --step: write that step's VLM images and camera frame here")
+    parser.set_defaults(handler=main)
+
+
+def main(args) -> int:
+    if args.dump and args.step is None:
+        raise ValueError("--dump needs --step N: which step's images to write")
+    content = None if args.dump else SUMMARY_CONTENT
+    recording = Recording(args.recording, content=content)
+    report = summarise(recording, args.step)
+    if args.dump:
+        report["dumped"] = dump_step(recording, args.step, Path(args.dump))
+    if args.json:
+        print(json.dumps(report, default=str))
+    else:
+        print_report(report)
+    return 0
+
+
+def summarise(recording: Recording, step: int | None = None) -> dict:
+    """The JSON report: exchanges, anomalies and outcome (filtered to ``step`` if given)."""
+    found = exchanges(recording)
+    anomalies = events(recording)
+    if step is not None:
+        found = [e for e in found if e["step"] == step]
+        anomalies = [a for a in anomalies if a["step"] == step]
+    return {
+        "recording_id": recording.recording_id, "logged_steps": len(recording.steps()),
+        "truncated": recording.truncated, "exchanges": found, "anomalies": anomalies,
+        "outcome": outcome(recording),
+    }
+
+
+def dump_step(recording: Recording, step: int, folder: Path) -> list[str]:
+    """Write step ``step``'s VLM images and camera frame as PNG, and its exchanges as JSON."""
+    if step not in recording.steps():
+        raise ValueError(f"step {step} is not in {recording.path} "
+                         f"(it has steps {_span(recording.steps())})")
+    folder.mkdir(parents=True, exist_ok=True)
+    images = [(f"vlm_{name}", blob) for name, blob in vlm_images(recording, step)]
+    rgb = camera_rgb(recording, step)
+    if rgb is not None:
+        images.append(("camera_rgb", rgb))
+    written = []
+    for name, blob in images:
+        path = folder / f"step{step:04d}_{name}.png"
+        image = cv2.imdecode(np.frombuffer(blob, np.uint8), cv2.IMREAD_COLOR)
+        if image is None or not cv2.imwrite(str(path), image):
+            raise ValueError(f"could not decode or write {name} of step {step}")
+        written.append(str(path))
+    path = folder / f"step{step:04d}_exchanges.json"
+    step_exchanges = [e for e in exchanges(recording) if e["step"] == step]
+    path.write_text(json.dumps(step_exchanges, indent=2, default=str))
+    written.append(str(path))
+    return written
+
+
+def print_report(report: dict) -> None:
+    result = report["outcome"]
+    print(f"recording {report['recording_id']}: {report['logged_steps']} logged steps")
+    if report["truncated"]:
+        print(f"  the file ends in a torn message ({report['truncated']}); read up to it")
+    if result is None:
+        print("outcome: none logged (the run was killed before it ended)")
+    else:
+        verdict = {True: "success", False: "failure", None: "unknown"}[result.get("success")]
+        print(f"outcome: {verdict}, {result.get('stop_reason')}, {result.get('steps')} steps, "
+              f"path {result.get('path_length')} m, SPL {result.get('spl')}")
+    print(f"VLM exchanges: {len(report['exchanges'])}")
+    for e in report["exchanges"]:
+        answer = " ".join(str(e.get("raw_answer") or e.get("error") or "").split())
+        print(f"  step {e['step']:4d} {e['module']:6s} parsed={e.get('parsed')!r:6s} "
+              f"accepted={e.get('accepted')!s:5s} retries={e.get('retries', 0)} "
+              f"{float(e.get('latency_s') or 0.0):6.2f}s  {answer[:60]}")
+    print(f"anomalies and events: {len(report['anomalies'])}")
+    for a in report["anomalies"]:
+        print(f"  step {a['step']:4d} {a['level']:5s} {a['kind']:18s} {a['message']}")
+    for path in report.get("dumped", []):
+        print(f"wrote {path}")
+
+
+def _span(steps: list[int]) -> str:
+    return f"{steps[0]}..{steps[-1]}" if steps else "none"

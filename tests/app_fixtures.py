@@ -1,0 +1,99 @@
+"""A small scripted episode logged through the real EpisodeLogger, for the app tests.
+
+The built-in agents ask no VLM, so the reader, inspect and compare tests need a recording that
+holds exchanges, rejected answers and events at known steps. Images are tiny so the tests are
+fast; everything else goes through the same logger and sinks as ``effinav run``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from app.blueprint import episode_blueprint
+from app.logger import EpisodeLogger
+from app.sinks import SinkOptions, open_recording
+from effinav.grid import GridSpec
+from effinav.trace import Detection, MapLayers, StepTrace
+from effinav.types import Action, CameraIntrinsics, Observation, Pose
+from effinav.vlm.base import VQAExchange
+
+STEPS = 6
+DECISION_STEP = 2
+"""Module a chooses area 1 (or ``choice``), module b rejects it, the frontier takes over."""
+RETRY_STEP = 4
+"""Module a's first summary is unparseable; the retry reads area 2."""
+COLLISION_STEP = 3
+WIDTH, HEIGHT = 64, 48
+
+
+def observation(step: int) -> Observation:
+    rgb = np.zeros((HEIGHT, WIDTH, 3), np.uint8)
+    rgb[:, :, 0] = np.linspace(0, 255, WIDTH, dtype=np.uint8)
+    rgb[:, :, 1] = 20 * step
+    depth = np.tile(np.linspace(0.5, 6.0, WIDTH, dtype=np.float32), (HEIGHT, 1))
+    return Observation(rgb=rgb, depth=depth, pose=Pose(0.25 * step, 0.0, 0.0),
+                       intrinsics=CameraIntrinsics.from_hfov(WIDTH, HEIGHT, 90.0),
+                       timestamp=0.5 * step, collided=step == COLLISION_STEP)
+
+
+def numbered_image(step: int) -> np.ndarray:
+    """Stands in for module a's numbered RGB: distinct from the camera frame."""
+    image = observation(step).rgb.copy()
+    image[10:20, 10:20] = (255, 255, 255)
+    return image
+
+
+def trace_for(step: int, choice: int) -> tuple[Action, StepTrace]:
+    trace = StepTrace(mode="spin" if step < DECISION_STEP else "explore",
+                      reason=f"scripted step {step}")
+    spec = GridSpec(-1.0, -1.0, 0.1, 20, 30)
+    explored = np.zeros((20, 30), bool)
+    explored[:, : 5 + 3 * step] = True
+    trace.map = MapLayers(spec, np.zeros((20, 30), bool), explored.copy(), explored)
+    trace.frontiers = np.array([[1.0, 0.5], [1.5, -0.5]])
+    trace.path = np.array([[0.25 * step, 0.0], [1.0, 0.5]])
+    trace.destination = (1.0, 0.5)
+    if step == DECISION_STEP:
+        trace.candidates = np.zeros((HEIGHT, WIDTH), np.int32)
+        trace.candidates[:, 40:] = 1
+        trace.candidate_ids, trace.candidate_centres = [1], [(52.0, 24.0)]
+        trace.exchanges = [
+            VQAExchange("ego", "To find the bed, which area?", [numbered_image(step)],
+                        raw_answer=f"Area {choice}.", parsed=choice, accepted=True,
+                        latency_s=0.5),
+            VQAExchange("check", "Is the coloured area a good option?",
+                        [np.full((30, 20, 3), 90, np.uint8)], raw_answer="No.", parsed=False,
+                        accepted=True, latency_s=0.25, candidate=choice),
+        ]
+        trace.event("all_rejected", "every candidate was rejected by the global check")
+        trace.event("frontier_fallback", "driving to the nearest frontier", "INFO")
+    if step == RETRY_STEP:
+        trace.exchanges = [VQAExchange(
+            "ego", "To find the bed, which area?", [numbered_image(step)], raw_answer="Two.",
+            parsed=2, accepted=True, retries=1, latency_s=1.0,
+            anomalies=["attempt 1: summary 'maybe' is not an area number in 1..2"])]
+        trace.event("replan", "new obstacle cuts the path", "INFO")
+        trace.detections = [Detection((5.0, 5.0, 30.0, 40.0), "bed", 0.9)]
+        trace.goal_mask = np.zeros((HEIGHT, WIDTH), bool)
+        trace.goal_mask[5:40, 5:30] = True
+        trace.goal_xy = (1.2, 0.4)
+    action = Action.TURN_LEFT if step < DECISION_STEP else Action.MOVE_FORWARD
+    return action, trace
+
+
+def scripted_recording(path: Path, choice: int = 1, stop_reason: str = "agent_stop") -> Path:
+    """Log the scripted episode to ``path``; ``choice`` is module a's pick at DECISION_STEP."""
+    stream = open_recording(f"scripted/choice{choice}/0", SinkOptions(out=path),
+                            blueprint=episode_blueprint())
+    logger = EpisodeLogger(stream)
+    logger.log_static("# scripted episode", observation(0), {"goal": "bed"})
+    for step in range(STEPS):
+        action, trace = trace_for(step, choice)
+        logger.log_step(step, observation(step), action, trace,
+                        metrics={"distance_to_goal": 3.0 - 0.25 * step})
+    logger.log_outcome({"success": stop_reason == "agent_stop", "spl": 0.5, "steps": STEPS,
+                        "path_length": 1.0, "stop_reason": stop_reason})
+    logger.close()
+    return path

@@ -1,0 +1,67 @@
+"""``effinav compare``: both runs under a/ and b/ on one timeline, and the first divergence."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from app.cli import main
+from app.commands.compare import compare
+from app.recording_reader import Recording, exchanges, outcome
+from tests.app_fixtures import DECISION_STEP, STEPS, scripted_recording
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("runs")
+    return (scripted_recording(folder / "a.rrd", choice=1),
+            scripted_recording(folder / "b.rrd", choice=2, stop_reason="max_steps"))
+
+
+def test_first_divergence_is_the_vlm_choice(runs):
+    summary = compare(Recording(runs[0]), Recording(runs[1]))
+    divergence = summary["first_divergence"]
+    assert divergence["step"] == DECISION_STEP and divergence["what"] == "vlm"
+    assert divergence["a"][0]["parsed"] == 1 and divergence["b"][0]["parsed"] == 2
+    assert summary["a"]["stop_reason"] == "agent_stop"
+    assert summary["b"]["stop_reason"] == "max_steps"
+    assert summary["a"]["steps"] == STEPS
+
+
+def test_a_run_compared_with_itself_never_diverges(runs):
+    assert compare(Recording(runs[0]), Recording(runs[0]))["first_divergence"] is None
+
+
+def test_side_by_side_recording(runs, tmp_path, capsys):
+    out = tmp_path / "ab.rrd"
+    assert main(["compare", str(runs[0]), str(runs[1]), "--out", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["first_divergence"]["step"] == DECISION_STEP
+    both = Recording(out)
+    assert both.has_blueprint
+    for side in ("a", "b"):
+        assert "EncodedImage" in both.archetypes(f"{side}/camera/rgb")
+        assert "StateChange" in both.archetypes(f"{side}/agent/mode")
+        assert both.rows(f"{side}/vlm/ego/answer")
+    assert "TextDocument" in both.archetypes("compare/summary")
+    steps = {row.step for row in both.rows("a/camera/rgb")}
+    assert steps == {row.step for row in both.rows("b/camera/rgb")} == set(range(STEPS))
+    assert not [e for e in both.entities() if not e.startswith(("a/", "b/", "compare/", "__"))]
+
+
+def test_summary_markdown_names_the_step(runs, capsys):
+    assert main(["compare", str(runs[0]), str(runs[1])]) == 0
+    text = capsys.readouterr().out
+    assert f"First divergence at step {DECISION_STEP}" in text
+
+
+def test_reader_sees_prefixed_runs_unchanged(runs, tmp_path):
+    out = tmp_path / "ab.rrd"
+    main(["compare", str(runs[0]), str(runs[1]), "--out", str(out)])
+    original = [(e["step"], e["module"], e["parsed"]) for e in exchanges(Recording(runs[1]))]
+    both = Recording(out)
+    prefixed = [(row.step, json.loads(row.first("TextDocument:text"))["parsed"])
+                for row in both.rows("b/vlm/ego/answer")]
+    assert prefixed == [(step, parsed) for step, module, parsed in original if module == "ego"]
+    assert outcome(Recording(runs[1]))["stop_reason"] == "max_steps"

@@ -1,0 +1,114 @@
+"""Recordings read back through Rerun's own reader: exchanges, events, outcome, images.
+
+The scripted episode (tests/app_fixtures.py) goes through the real logger, so these tests
+pin the contract between app/logger.py and app/recording_reader.py.
+"""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from app.cli import main
+from app.recording_reader import (
+    Recording,
+    actions,
+    camera_rgb,
+    events,
+    exchanges,
+    outcome,
+    vlm_images,
+    whole_messages_end,
+)
+from tests.app_fixtures import (
+    COLLISION_STEP,
+    DECISION_STEP,
+    RETRY_STEP,
+    STEPS,
+    numbered_image,
+    observation,
+    scripted_recording,
+)
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    return scripted_recording(tmp_path_factory.mktemp("rec") / "scripted.rrd")
+
+
+def test_every_exchange_reads_back_in_order(recorded):
+    found = exchanges(Recording(recorded))
+    assert [(e["step"], e["module"]) for e in found] == [
+        (DECISION_STEP, "ego"), (DECISION_STEP, "check"), (RETRY_STEP, "ego")]
+    ego, check, retried = found
+    assert (ego["parsed"], ego["accepted"], ego["raw_answer"]) == (1, True, "Area 1.")
+    assert ego["prompt"] == "To find the bed, which area?"
+    assert (check["parsed"], check["candidate"], check["latency_s"]) == (False, 1, 0.25)
+    assert (retried["retries"], retried["parsed"], retried["images"]) == (1, 2, 1)
+
+
+def test_events_cover_agent_and_logger_anomalies(recorded):
+    found = {(e["step"], e["kind"]) for e in events(Recording(recorded))}
+    assert {(DECISION_STEP, "all_rejected"), (DECISION_STEP, "frontier_fallback"),
+            (RETRY_STEP, "replan"), (RETRY_STEP, "unparseable_answer"),
+            (COLLISION_STEP, "collision")} <= found
+
+
+def test_outcome_actions_and_steps(recorded):
+    recording = Recording(recorded)
+    assert outcome(recording)["stop_reason"] == "agent_stop"
+    assert recording.steps() == list(range(STEPS))
+    assert actions(recording)[0] == "turn_left"
+    assert recording.truncated is None and recording.has_blueprint
+
+
+def test_images_are_the_ones_sent(recorded):
+    recording = Recording(recorded)
+    names = [name for name, _ in vlm_images(recording, DECISION_STEP)]
+    assert names == ["ego_1", "check_1"]
+    ego = _decode(vlm_images(recording, DECISION_STEP)[0][1])
+    assert np.abs(ego.astype(int) - numbered_image(DECISION_STEP)).mean() < 4  # JPEG q80
+    rgb = _decode(camera_rgb(recording, DECISION_STEP))
+    assert np.abs(rgb.astype(int) - observation(DECISION_STEP).rgb).mean() < 4
+
+
+def test_inspect_json(recorded, capsys):
+    assert main(["inspect", str(recorded), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert {"exchanges", "anomalies", "outcome"} <= set(report)
+    assert len(report["exchanges"]) == 3
+    assert report["outcome"]["steps"] == STEPS
+
+
+def test_inspect_dump_writes_png(recorded, tmp_path, capsys):
+    assert main(["inspect", str(recorded), "--step", str(DECISION_STEP), "--dump",
+                 str(tmp_path)]) == 0
+    written = sorted(p.name for p in tmp_path.iterdir())
+    assert written == ["step0002_camera_rgb.png", "step0002_exchanges.json",
+                       "step0002_vlm_check_1.png", "step0002_vlm_ego_1.png"]
+    ego = cv2.imread(str(tmp_path / "step0002_vlm_ego_1.png"))[:, :, ::-1]
+    assert np.abs(ego.astype(int) - numbered_image(DECISION_STEP)).mean() < 4
+    assert "wrote" in capsys.readouterr().out
+
+
+def test_inspect_rejects_unknown_step_and_missing_file(recorded, tmp_path, capsys):
+    assert main(["inspect", str(recorded), "--step", "99", "--dump", str(tmp_path)]) == 2
+    assert main(["inspect", str(tmp_path / "none.rrd")]) == 2
+    assert "error" in capsys.readouterr().err
+
+
+def test_torn_tail_reads_up_to_the_last_whole_message(recorded, tmp_path):
+    """A killed writer leaves no footer and may leave its last message half written."""
+    data = recorded.read_bytes()
+    torn = tmp_path / "torn.rrd"
+    torn.write_bytes(data[: whole_messages_end(data) - 50])
+    recording = Recording(torn)
+    assert recording.truncated is not None
+    assert 0 < len(recording.steps()) <= STEPS
+
+
+def _decode(blob: bytes) -> np.ndarray:
+    return cv2.imdecode(np.frombuffer(blob, np.uint8), cv2.IMREAD_COLOR)[:, :, ::-1]

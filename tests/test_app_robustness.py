@@ -1,0 +1,72 @@
+"""A run that is killed or interrupted still leaves a recording that reads back.
+
+These start ``effinav run`` as a real subprocess (the random agent never stops by itself, so
+the episode is still running when the signal comes) and read the file with the app's reader.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from app.recording_reader import Recording, events, outcome
+
+MIN_STEPS = 5
+"""Steps that must be on disk before the signal is sent."""
+WAIT_S = 120.0
+
+
+def start_run(out: Path) -> subprocess.Popen:
+    command = [sys.executable, "-m", "app.cli", "run", "--env", "sim", "--agent", "random",
+               "--goal", "bed", "--seed", "3", "--max-steps", "400", "--out", str(out)]
+    return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            cwd=Path(__file__).resolve().parents[1])
+
+
+def wait_for_steps(run: subprocess.Popen, out: Path) -> int:
+    """Poll the growing file with the reader until MIN_STEPS steps are in it."""
+    deadline = time.monotonic() + WAIT_S
+    while time.monotonic() < deadline:
+        assert run.poll() is None, f"the run ended early: {run.communicate()}"
+        if out.exists() and out.stat().st_size > 0:
+            steps = len(Recording(out, content=["/camera/rgb"]).steps())
+            if steps >= MIN_STEPS:
+                return steps
+        time.sleep(0.2)
+    run.kill()
+    pytest.fail(f"the run wrote fewer than {MIN_STEPS} steps in {WAIT_S} s")
+
+
+@pytest.mark.slow
+def test_sigkill_leaves_the_steps_so_far(tmp_path):
+    out = tmp_path / "killed.rrd"
+    run = start_run(out)
+    seen = wait_for_steps(run, out)
+    os.kill(run.pid, signal.SIGKILL)
+    run.wait(timeout=30)
+    recording = Recording(out)
+    assert len(recording.steps()) >= seen > 0
+    assert outcome(recording) is None  # it never got to log one
+
+
+@pytest.mark.slow
+def test_ctrl_c_ends_the_episode_marked_interrupted(tmp_path):
+    out = tmp_path / "interrupted.rrd"
+    run = start_run(out)
+    wait_for_steps(run, out)
+    run.send_signal(signal.SIGINT)
+    _, stderr = run.communicate(timeout=60)
+    assert run.returncode == 130, stderr
+    recording = Recording(out)
+    result = outcome(recording)
+    assert result["stop_reason"] == "interrupted" and result["success"] is False
+    assert result["steps"] >= MIN_STEPS - 1
+    assert "interrupted" in {event["kind"] for event in events(recording)}
+    modes = [row.first("StateChange:state") for row in recording.rows("agent/mode")]
+    assert modes[-1] == "interrupted"
