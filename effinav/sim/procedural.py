@@ -11,9 +11,12 @@ is fully described by a seed. The steps:
    that share a wall, preferring the hallway and never passing through a bathroom when
    another way exists, so every room is reachable. **Windows** sit in exterior walls, with a
    sill piece below 0.9 m and a lintel above 2.1 m.
-4. **Furniture** from the priors of :mod:`effinav.sim.categories`: a room of type T gets
+4. **Lanes**: strips 0.9 m wide from each door into its room (and between the doors of a
+   room with several) are kept free, so furniture never cuts a route through the house.
+5. **Furniture** from the priors of :mod:`effinav.sim.categories`: a room of type T gets
    category C with probability P(C | T), placed the way C stands (against a wall, on a desk,
-   around a table). Boxes never intersect and keep doorways clear.
+   around a table). Boxes never intersect each other, the walls, the doorways or the lanes.
+6. **Start**: a point on a lane of the hallway (or the largest room), clear of everything.
 
 Every wall has two faces of half the thickness, one per side of the room boundary: the inner
 face takes its room's id (and so its colour), the outer face of an exterior wall gets -1.
@@ -50,12 +53,14 @@ HALLWAY_FROM = 5
 WALKWAY = 0.7
 """Free-standing furniture keeps at least this far from the walls."""
 CORRIDOR_WIDTH = 0.9
-"""Width of the lanes kept free between the doors of a room that has several (and from the
-doors to the centre of the start room), so furniture never cuts a route through the house."""
+"""Width of the lanes kept free of furniture (see _corridors), so that furniture never cuts
+a route through the house nor shuts a room off behind its door."""
 BODY_RADIUS = 0.18
 START_CLEARANCE = BODY_RADIUS + 0.15
 """Distance from the start position to the nearest wall or object."""
 
+ESSENTIAL = 0.95
+"""Categories at least this likely in a room type are placed however they fit."""
 _TRIES = 40
 """Random positions tried per object before giving up on it."""
 _EPS = 1e-6
@@ -119,13 +124,12 @@ def generate_house(
         raise ValueError(f"num_rooms must be between 1 and 10, got {num_rooms}")
     house_id = f"gen-{seed}"
 
-    rects, hallway = _floor_plan(rng, num_rooms)
-    types = _assign_room_types(rng, rects, hallway, required)
-    doors = _doors(rng, rects, types, hallway)
-    while doors is None:  # a split plan whose rooms share too little wall: draw another
+    while True:  # until the rooms share enough wall for a door tree (split plans may not)
         rects, hallway = _floor_plan(rng, num_rooms)
         types = _assign_room_types(rng, rects, hallway, required)
         doors = _doors(rng, rects, types, hallway)
+        if doors is not None:
+            break
     windows = _windows(rng, rects, types)
     rooms = [Room(i, types[i], r.corners()) for i, r in enumerate(rects)]
     walls = _walls(rects, doors + windows)
@@ -351,8 +355,10 @@ def _walls(rects: list[_Rect], openings: list[Opening]) -> list[Wall]:
 def _corridors(
     rects: list[_Rect], doors: list[Opening], start_room: int,
 ) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Centre lines (start, end) of the lanes to keep free: in every room with two or more
-    doors, and in the start room, an L from each door to the room's centre."""
+    """Centre lines (start, end) of the lanes to keep free. In the start room and in every
+    room with two or more doors, an L runs from each door to the room's centre, so the doors
+    stay connected; in other rooms a lane runs from the door to the room's middle line, so
+    furniture by the door cannot shut the room off (a dining table still fits beside it)."""
     lanes = []
     for i, r in enumerate(rects):
         hub = np.array([(r.x0 + r.x1) / 2.0, (r.y0 + r.y1) / 2.0])
@@ -429,20 +435,22 @@ class _Furnisher:
         self.types = types
         self.interiors = [r.shrunk(WALL_THICKNESS / 2.0 + 0.01) for r in rects]
         self.objects: list[HouseObject] = []
+        # Boxes (x0, y0, z0, x1, y1, z1) no new object may cut: the zones in front of doors,
+        # in front of windows (above the sill) and along the lanes, then every object placed.
         self.taken = [_opening_zone(d, DOOR_CLEARANCE, 0.0, WALL_HEIGHT) for d in doors]
         self.taken += [_opening_zone(w, 0.6, WINDOW_SILL + 0.05, WINDOW_HEAD) for w in windows]
         self.taken += [_lane_zone(lane) for lane in lanes]
-        # self.taken: boxes (x0, y0, z0, x1, y1, z1) no new object may cut; door, window and
-        # lane zones first, then every object placed so far.
 
     def furnish(self, room_id: int) -> None:
-        """Draw the room's furniture from P(category | room type)."""
+        """Draw the room's furniture from P(category | room type); the room type's essentials
+        (a bedroom's bed) are placed however they fit."""
         prior = cat.room_prior(self.types[room_id])
         order = sorted(prior, key=lambda c: (_STAGES[cat.CATEGORY_INFO[c].placement], -prior[c]))
         for name in order:
             if self.rng.random() < prior[name]:
-                for _ in range(int(self.rng.integers(1, cat.CATEGORY_INFO[name].max_count + 1))):
-                    self.place(name, room_id)
+                count = int(self.rng.integers(1, cat.CATEGORY_INFO[name].max_count + 1))
+                for _ in range(count):
+                    self.place(name, room_id, forced=prior[name] >= ESSENTIAL)
 
     def place_required(self, name: str) -> bool:
         """Place one ``name`` in the room that most likely holds it, else in any room."""

@@ -143,23 +143,8 @@ def house_from_procthor(
             if opening is not None:
                 openings.append(opening)
 
-    walls = []
-    wall_height = 0.0
-    for wall in walls_json:
-        wall_id = str(wall["id"])
-        start, end, height = bases[wall_id]
-        wall_height = max(wall_height, height)
-        if wall.get("empty", False):
-            continue
-        room_key = _field(wall, "roomId", f"{where}, wall {wall_id!r}")
-        if room_key not in room_ids:
-            raise ValueError(f"{where}, wall {wall_id!r}: roomId {room_key!r} is no room")
-        room_id = room_ids[room_key]
-        exterior = wall_id.startswith("wall|exterior")
-        side = _room_side(start, end, polygons[room_id]) * (-1.0 if exterior else 1.0)
-        half = WALL_THICKNESS / 2.0
-        for box in wall_pieces(start, end, height, half, side * half / 2.0, openings):
-            walls.append(Wall(box, -1 if exterior else room_id))
+    walls = _wall_faces(walls_json, bases, room_ids, polygons, openings, where)
+    wall_height = max((height for _, _, height in bases.values()), default=House.wall_height)
 
     objects: list[HouseObject] = []
     source_ids: dict[int, str] = {}
@@ -174,7 +159,7 @@ def house_from_procthor(
         )
     return House(
         house_id=house_id, rooms=rooms, walls=walls, objects=objects,
-        wall_height=wall_height or 2.7, start=_agent_start(data, where),
+        wall_height=wall_height, start=_agent_start(data, where),
         metadata={
             "source": "procthor", "skipped_objects": skipped,
             "room_ids": dict(room_ids),
@@ -216,6 +201,30 @@ def _wall_base(wall: Mapping, where: str) -> tuple[np.ndarray, np.ndarray, float
     if end is None:
         raise ValueError(f"{where}: polygon has no length along the floor")
     return start, end, max(heights) - min(heights)
+
+
+def _wall_faces(
+    walls_json: list, bases: Mapping, room_ids: Mapping[str, int], polygons: Mapping,
+    openings: list[Opening], where: str,
+) -> list[Wall]:
+    """Each wall as boxes of half the thickness on its own side, holes cut; open-plan walls
+    (``empty``) left out."""
+    half = WALL_THICKNESS / 2.0
+    walls = []
+    for wall in walls_json:
+        wall_id = str(wall["id"])
+        if wall.get("empty", False):
+            continue
+        room_key = str(_field(wall, "roomId", f"{where}, wall {wall_id!r}"))
+        if room_key not in room_ids:
+            raise ValueError(f"{where}, wall {wall_id!r}: roomId {room_key!r} is no room")
+        room_id = room_ids[room_key]
+        exterior = wall_id.startswith("wall|exterior")
+        start, end, height = bases[wall_id]
+        side = _room_side(start, end, polygons[room_id]) * (-1.0 if exterior else 1.0)
+        for box in wall_pieces(start, end, height, half, side * half / 2.0, openings):
+            walls.append(Wall(box, -1 if exterior else room_id))
+    return walls
 
 
 def _opening(hole: Mapping, bases: Mapping, where: str) -> Opening | None:
