@@ -10,12 +10,12 @@ import json
 
 from app.commands.common import add_parser
 
-SECTIONS = ("render", "map", "astar", "agent", "log")
+SECTIONS = ("render", "map", "astar", "agent", "log", "eval")
 
 
 def register(sub) -> None:
     parser = add_parser(
-        sub, "bench", "Measure renderer, map, planner, agent and logging speed.",
+        sub, "bench", "Measure renderer, map, planner, agent, logging and batch-eval speed.",
         "effinav bench --json --only render,astar",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
@@ -85,5 +85,11 @@ def bench_log(args) -> dict:
     return bench_logging()
 
 
+def bench_eval(args) -> dict:
+    from app.bench_eval import bench_episodes_per_hour
+
+    return bench_episodes_per_hour(workers=2)
+
+
 BENCHES = {"render": bench_render, "map": bench_map, "astar": bench_astar,
-           "agent": bench_agent, "log": bench_log}
+           "agent": bench_agent, "log": bench_log, "eval": bench_eval}

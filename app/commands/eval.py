@@ -1,0 +1,112 @@
+"""``effinav eval``: run an agent on every episode of a file, in parallel, and report.
+
+``effinav eval --episodes FILE --agent A --workers N --out DIR`` writes DIR/results.jsonl
+(one line per episode, as each finishes), then DIR/summary.json, DIR/report.md and PNG plots
+(see app.evaluation). ``--resume`` continues an interrupted run; ``--compare DIR_A DIR_B``
+prints two finished runs side by side and writes nothing.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+from app.agent_setup import add_agent_args
+from app.commands.common import add_config_args, add_parser
+from app.eval_worker import RECORD_MODES, EvalOptions
+from effinav.config import resolve
+from effinav.settings import RunConfig
+
+
+def register(sub) -> None:
+    parser = add_parser(
+        sub, "eval", "Evaluate an agent on an episode file in parallel; SR, SPL, EoS, failures.",
+        "effinav eval --episodes eps.json.gz --agent effinav --workers 4 --out runs/effinav",
+    )
+    parser.add_argument("--episodes", metavar="FILE", help="episode file (Habitat schema)")
+    add_agent_args(parser)
+    parser.add_argument("--out", metavar="DIR", help="output folder of the run")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="parallel episodes (default: CPU cores; with --ray: cluster CPUs)")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue the run in --out, skipping episodes already done")
+    parser.add_argument("--record", default="none", choices=RECORD_MODES,
+                        help="keep Rerun recordings of no, failed or all episodes "
+                             "(in DIR/recordings, default none)")
+    parser.add_argument("--houses", metavar="FILE", help="ProcTHOR houses .jsonl.gz (or folder)")
+    parser.add_argument("--assets", metavar="FILE", help="ProcTHOR asset-database.json")
+    parser.add_argument("--limit", type=int, default=None, help="only the first N episodes")
+    parser.add_argument("--max-steps", type=int, default=None,
+                        help="step limit (default episode.max_steps = 500)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the random agent")
+    parser.add_argument("--ray", metavar="ADDRESS",
+                        help="run on this Ray cluster (e.g. auto, or 10.0.0.5:6379; needs the "
+                             "'ray' extra)")
+    parser.add_argument("--compare", nargs=2, metavar=("DIR_A", "DIR_B"),
+                        help="print two runs side by side on their common episodes")
+    add_config_args(parser)
+    parser.set_defaults(handler=main)
+
+
+def main(args) -> int:
+    if args.compare:
+        print(compare(*args.compare), end="")
+        return 0
+    if not args.episodes or not args.out:
+        raise ValueError("effinav eval needs --episodes FILE and --out DIR "
+                         "(or --compare DIR_A DIR_B)")
+    for flag, value in (("--workers", args.workers), ("--limit", args.limit)):
+        if value is not None and value < 1:
+            raise ValueError(f"{flag} must be at least 1, got {value}")
+    from app.evaluation import EvalRun, evaluate
+    from effinav.episodes.habitat_files import read_episodes
+
+    config = resolve(RunConfig(), args.config, args.overrides)
+    if args.max_steps is not None:
+        config.episode.max_steps = args.max_steps
+    episodes = read_episodes(Path(args.episodes))
+    if args.limit is not None:
+        episodes = episodes[: args.limit]
+    if not episodes:
+        raise ValueError(f"{args.episodes} holds no episodes")
+    out = Path(args.out)
+    options = EvalOptions(
+        agent=args.agent, vlm=args.vlm, vlm_url=args.vlm_url, vlm_model=args.vlm_model,
+        vlm_timeout=args.vlm_timeout, seed=args.seed, config=config, houses=args.houses,
+        assets=args.assets, record=args.record, recordings_dir=str(out / "recordings"),
+        run_name=args.agent,
+    )
+    workers = args.workers or (None if args.ray else _cores())
+    summary = evaluate(EvalRun(episodes, options, out, str(Path(args.episodes).resolve()),
+                               workers, resume=args.resume, ray_address=args.ray))
+    eos = "-" if summary["EoS"] is None else f"{summary['EoS']:.3f}"
+    print(f"{summary['episodes']} episodes ({summary['errors']} errors): SR {summary['SR']:.3f}"
+          f" SPL {summary['SPL']:.3f} EoS {eos}; report: {out / 'report.md'}")
+    return 0
+
+
+def _cores() -> int:
+    """CPU cores this process may use (the affinity mask where the OS has one)."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
+def compare(dir_a: str, dir_b: str) -> str:
+    """The comparison text of two run folders (their results.jsonl and run.json)."""
+    from app.evaluation import RUN_FILE
+    from effinav.eval.compare import compare_runs
+    from effinav.eval.results import RESULTS_FILE, load_results
+
+    def run_of(folder: str) -> tuple[list[dict], dict | None]:
+        results = Path(folder) / RESULTS_FILE
+        if not results.exists():
+            raise FileNotFoundError(f"{folder} holds no {RESULTS_FILE}")
+        run_file = Path(folder) / RUN_FILE
+        run = json.loads(run_file.read_text()) if run_file.exists() else None
+        return load_results(results), run
+
+    lines_a, run_a = run_of(dir_a)
+    lines_b, run_b = run_of(dir_b)
+    return compare_runs(dir_a, lines_a, dir_b, lines_b, run_a, run_b)

@@ -1,0 +1,148 @@
+"""A batch evaluation run: its output folder, resuming, progress, and the final outputs.
+
+The folder holds ``run.json`` (what is being run), ``results.jsonl`` (one line per finished
+episode, written only here, in this process), and once the episodes are done
+``summary.json``, ``report.md`` and the PNG plots, all rebuilt from results.jsonl; recordings
+go to ``recordings/``. A resumed run must be the same run (agent, VLM, seed, episode file,
+config), else its lines would mix two experiments.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+from tqdm import tqdm
+
+from app.eval_worker import EvalOptions
+from effinav.config import to_dict
+from effinav.episodes.model import ObjectNavEpisode
+from effinav.eval.plots import write_plots
+from effinav.eval.report import render_report
+from effinav.eval.results import RESULTS_FILE, ResultsWriter, load_results, result_key
+from effinav.eval.summary import summarize_run
+
+RUN_FILE = "run.json"
+STAND_IN_VLMS = {"oracle": "offline ground-truth stand-in (reads the simulator), not a real VLM"}
+"""VLM backends that are stand-ins, and how the summary labels them."""
+SAME_RUN_KEYS = ("agent", "vlm", "vlm_model", "seed", "episodes_file", "config")
+"""What must match for --resume to add to an existing folder."""
+
+
+@dataclass
+class EvalRun:
+    """One ``effinav eval`` invocation: which episodes, how, where to, with what."""
+
+    episodes: list[ObjectNavEpisode]
+    options: EvalOptions
+    out: Path
+    episodes_file: str
+    workers: int
+    resume: bool = False
+    ray_address: str | None = None
+
+
+def describe_run(run: EvalRun) -> dict:
+    """run.json: what was run, including the resolved config; the oracle is labelled."""
+    o = run.options
+    vlm = o.vlm if o.agent == "effinav" else None
+    backend = vlm.partition(":")[0].strip().lower() if vlm else None
+    return {
+        "agent": o.agent, "vlm": vlm, "vlm_stand_in": backend in STAND_IN_VLMS,
+        "vlm_note": STAND_IN_VLMS.get(backend), "vlm_url": o.vlm_url if vlm else None,
+        "vlm_model": o.vlm_model if vlm else None, "seed": o.seed,
+        "episodes_file": run.episodes_file, "max_steps": o.config.episode.max_steps,
+        "config": json.loads(json.dumps(to_dict(o.config))),
+    }
+
+
+def _check_unique(episodes: list[ObjectNavEpisode], source: str) -> None:
+    seen: set[tuple[str, str]] = set()
+    for e in episodes:
+        key = (e.scene_id, e.episode_id)
+        if key in seen:
+            raise ValueError(f"{source}: episode {e.episode_id!r} of scene {e.scene_id!r} "
+                             "appears twice; results are keyed by (scene_id, episode_id)")
+        seen.add(key)
+
+
+def evaluate(run: EvalRun) -> dict:
+    """Run every episode not yet in results.jsonl, then write the summary, report, plots."""
+    _check_unique(run.episodes, run.episodes_file)
+    run.out.mkdir(parents=True, exist_ok=True)
+    info = describe_run(run)
+    done = _prepare(run, info)
+    keys = {result_key(line) for line in done}
+    todo = [e for e in run.episodes if (e.scene_id, e.episode_id) not in keys]
+    lines = list(done)
+    progress = tqdm(total=len(done) + len(todo), initial=len(done), unit="ep", desc="eval",
+                    file=sys.stderr, dynamic_ncols=True)
+    try:
+        with ResultsWriter(run.out / RESULTS_FILE) as writer:
+            for line in _lines(run, todo):
+                writer.write(line)
+                lines.append(line)
+                progress.set_postfix_str(_so_far(lines), refresh=False)
+                progress.update()
+    finally:
+        progress.close()
+    return write_outputs(run.out, lines, info)
+
+
+def write_outputs(out: Path, lines: list[dict], info: dict) -> dict:
+    summary = summarize_run(lines, info)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
+    (out / "report.md").write_text(render_report(summary))
+    write_plots(summary, out)
+    return summary
+
+
+def _prepare(run: EvalRun, info: dict) -> list[dict]:
+    """The lines already done (resume), after checking the folder holds this same run."""
+    results, run_file = run.out / RESULTS_FILE, run.out / RUN_FILE
+    if not run.resume:
+        if results.exists() and results.stat().st_size > 0:
+            raise ValueError(f"{run.out} already holds results: pass --resume to continue "
+                             "that run, or choose another --out")
+        run_file.write_text(json.dumps(info, indent=2) + "\n")
+        return []
+    if run_file.exists():
+        before = json.loads(run_file.read_text())
+        changed = [k for k in SAME_RUN_KEYS if k != "config" and before.get(k) != info.get(k)]
+        changed += [f"config {k}" for k in _differences(before.get("config"), info["config"])]
+        if changed:
+            raise ValueError(f"--resume: {run.out} holds a different run (changed: "
+                             f"{', '.join(changed)}); choose another --out")
+    else:
+        run_file.write_text(json.dumps(info, indent=2) + "\n")
+    return load_results(results, repair=True)
+
+
+def _differences(a, b, prefix: str = "") -> list[str]:
+    """Dotted keys whose values differ between two config dicts (a key only one has counts)."""
+    if not isinstance(a, dict) or not isinstance(b, dict):
+        return [prefix.rstrip(".") or "(all)"] if a != b else []
+    return [d for k in sorted(set(a) | set(b))
+            for d in _differences(a.get(k), b.get(k), f"{prefix}{k}.")]
+
+
+def _lines(run: EvalRun, todo: list[ObjectNavEpisode]) -> Iterator[dict]:
+    if not todo:
+        return iter(())
+    if run.ray_address:
+        from app.eval_ray import run_ray
+
+        return run_ray(todo, run.options, run.ray_address, run.workers)
+    from app.eval_pool import run_local
+
+    return run_local(todo, run.options, run.workers)
+
+
+def _so_far(lines: list[dict]) -> str:
+    n = len(lines)
+    sr = sum(bool(line.get("success")) for line in lines) / n
+    spl = sum(float(line.get("spl") or 0.0) for line in lines) / n
+    return f"SR {sr:.2f} SPL {spl:.2f}"

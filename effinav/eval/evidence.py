@@ -1,0 +1,184 @@
+"""What an episode leaves behind for failure analysis, gathered step by step.
+
+Failure causes (effinav.eval.failures) are judged from what the agent did (its modes, stop
+reason, detections, VLM picks) and, where the simulator gives it, from the ground truth
+(which pixels show the goal). ``EvidenceCollector`` is an ``on_step`` hook for the episode
+runner: it reads each StepTrace and observation as they go by, keeps a few counters, and never
+stores frames, so gathering evidence costs next to nothing and needs no recording.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from effinav.perception.gt_detector import GroundTruthDetectorConfig
+from effinav.sim.categories import canonical_category, category_index
+from effinav.trace import StepTrace
+from effinav.types import Observation
+
+
+@dataclass
+class EpisodeEvidence:
+    """The facts a failure cause is decided from; plain JSON-ready values."""
+
+    goal: str
+    success: bool | None
+    stop_reason: str
+    """The runner's: agent_stop, max_steps, env_end, interrupted; ``error`` when it raised."""
+    error: str | None = None
+    """The exception that ended the episode, as ``Type: message``."""
+    final_mode: str = ""
+    """The agent's mode at its last step (spin / explore / approach / stop)."""
+    final_reason: str = ""
+    """Why the agent was in that mode, in its own words."""
+    goal_in_view_steps: int | None = None
+    """Steps whose semantic image showed any goal pixel; None without ground truth."""
+    goal_recognisable_steps: int | None = None
+    """Steps where some goal instance was big and near enough for the detector to report it
+    (its min_pixels and max_depth); None without ground truth."""
+    goal_detected_steps: int = 0
+    """Steps whose detections included the real goal category (or an unlabelled hit)."""
+    fed_categories: list[str] = field(default_factory=list)
+    """True categories of the detections the agent turned into its goal region
+    (detector_fired / goal_updated steps), sorted; ``?`` where the detector cannot tell."""
+    committed: bool = False
+    """The agent had a goal region at the end (it was approaching or stopped on arrival)."""
+    goal_offered_decisions: int = 0
+    """VLM decisions at which the goal clearly showed inside one of the offered regions."""
+    goal_chosen_decisions: int = 0
+    """Of those, decisions whose accepted region was one showing the goal."""
+    min_distance_to_goal: float | None = None
+    """Closest the agent came to the success region (geodesic metres), when the env knows."""
+    stuck_recoveries: int = 0
+    collision_events: int = 0
+    vlm_errors: int = 0
+    """VLM questions that got no answer at all (server down, timeouts after retries): the
+    agent fell back to the nearest frontier, so many of them mean the run did not measure
+    the VLM."""
+
+    @property
+    def mismatched(self) -> list[str]:
+        """Categories other than the goal among those that fed the goal region."""
+        return [c for c in self.fed_categories if c not in (self.goal, "?")]
+
+    def as_json(self) -> dict:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_json(cls, data: dict) -> EpisodeEvidence:
+        return cls(**data)
+
+
+class EvidenceCollector:
+    """``on_step(step, observation, action, trace)`` hook that fills an EpisodeEvidence.
+
+    ``distance_fn()`` (the env's distance to the goal) is sampled once per step. The goal
+    visibility test mirrors the ground-truth detector's thresholds, so "recognisable but never
+    detected" means the detector, not the test, missed it.
+    """
+
+    def __init__(self, goal: str, detector: GroundTruthDetectorConfig | None = None,
+                 distance_fn: Callable[[], float | None] | None = None) -> None:
+        name = _vocabulary_name(goal)
+        self.detector = detector or GroundTruthDetectorConfig()
+        self.distance_fn = distance_fn
+        self._goal_index = category_index(name) if name is not None else None
+        self._last: StepTrace | None = None
+        self._fed: set[str] = set()
+        self.evidence = EpisodeEvidence(goal=name or goal, success=None, stop_reason="")
+
+    def __call__(self, step: int, observation: Observation, action, trace) -> None:
+        ev = self.evidence
+        distance = self.distance_fn() if self.distance_fn is not None else None
+        if distance is not None and math.isfinite(distance):
+            best = ev.min_distance_to_goal
+            ev.min_distance_to_goal = distance if best is None else min(best, distance)
+        if trace is None:
+            return
+        self._last = trace
+        kinds = [e.kind for e in trace.events]
+        ev.stuck_recoveries += kinds.count("stuck_recovery")
+        ev.collision_events += kinds.count("collision")
+        ev.vlm_errors += kinds.count("vlm_error")
+        if any(d.true_category in (None, d.label) for d in trace.detections):
+            ev.goal_detected_steps += 1
+        if "detector_fired" in kinds or "goal_updated" in kinds:
+            self._fed.update(d.true_category or "?" for d in trace.detections)
+        goal_pixels = self._goal_pixels(observation)
+        if goal_pixels is not None:
+            ev.goal_in_view_steps = (ev.goal_in_view_steps or 0) + int(goal_pixels.any())
+            ev.goal_recognisable_steps = (ev.goal_recognisable_steps or 0) + int(
+                self._recognisable(observation, goal_pixels))
+            self._judge_decision(trace, goal_pixels, observation)
+
+    def finish(self, success: bool | None, stop_reason: str) -> EpisodeEvidence:
+        """The evidence once the episode is over (its success and the runner's stop reason)."""
+        ev = self.evidence
+        ev.success, ev.stop_reason = success, stop_reason
+        ev.fed_categories = sorted(self._fed)
+        if self._last is not None:
+            ev.final_mode, ev.final_reason = self._last.mode, self._last.reason
+            ev.committed = self._last.goal_xy is not None
+        return ev
+
+    # -- ground truth ---------------------------------------------------------------------
+    def _goal_pixels(self, observation: Observation) -> np.ndarray | None:
+        if observation.semantic is None or self._goal_index is None:
+            return None
+        return observation.semantic == self._goal_index
+
+    def _min_pixels(self, observation: Observation) -> int:
+        return max(1, int(self.detector.min_pixels * observation.depth.size / (640 * 480)))
+
+    def _recognisable(self, observation: Observation, goal_pixels: np.ndarray) -> bool:
+        """Some goal instance passes the detector's size and depth tests in this frame."""
+        if not goal_pixels.any():
+            return False
+        instance = observation.instance
+        ids = np.unique(instance[goal_pixels]) if instance is not None else [None]
+        for instance_id in ids:
+            mask = goal_pixels if instance_id is None else goal_pixels & (instance == instance_id)
+            if int(mask.sum()) < self._min_pixels(observation):
+                continue
+            depth = observation.depth[mask]
+            valid = depth[depth > 0]
+            if valid.size and float(np.median(valid)) <= self.detector.max_depth:
+                return True
+        return False
+
+    def _judge_decision(self, trace: StepTrace, goal_pixels: np.ndarray,
+                        observation: Observation) -> None:
+        """Was the goal visible in an offered region, and did the VLM pick such a region?"""
+        if trace.candidates is None or not any(x.module == "ego" for x in trace.exchanges):
+            return
+        min_pixels = self._min_pixels(observation)
+        showing = {k for k in trace.candidate_ids
+                   if int((goal_pixels & (trace.candidates == k)).sum()) >= min_pixels}
+        if not showing:
+            return
+        self.evidence.goal_offered_decisions += 1
+        if _accepted_regions(trace) & showing:
+            self.evidence.goal_chosen_decisions += 1
+
+
+def _accepted_regions(trace: StepTrace) -> set[int]:
+    """Regions the VLM settled on at this step: module b said yes, or module a picked one
+    that module b never judged (the global check switched off)."""
+    checked = {x.candidate for x in trace.exchanges if x.module == "check"}
+    yes = {x.candidate for x in trace.exchanges if x.module == "check" and x.parsed is True}
+    picked = {x.candidate for x in trace.exchanges
+              if x.module == "ego" and x.candidate is not None and x.candidate not in checked}
+    return yes | picked
+
+
+def _vocabulary_name(goal: str) -> str | None:
+    """The simulator's name of the goal, or None for a category it does not know."""
+    try:
+        return canonical_category(goal)
+    except ValueError:
+        return None

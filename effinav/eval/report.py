@@ -1,0 +1,83 @@
+"""``report.md``: a run's summary as the paper's tables, in percent as the paper prints them.
+
+Tables: the baseline comparison (method | episodes | SR | SPL | EoS), the per-scene table
+(scene | episodes | SR | SPL | EoS, with an Avg row), EoS across scenes, per category, and
+the failure causes overall and by category. The PNG plots sit beside it and are linked.
+"""
+
+from __future__ import annotations
+
+from effinav.eval.failures import FAILURE_CAUSES
+
+PLOTS = {"per_scene.png": "SR and SPL per scene", "eos.png": "EoS across scenes",
+         "failures.png": "failure causes by goal category"}
+
+
+def pct(value: float | None) -> str:
+    return "-" if value is None else f"{100 * value:.1f}"
+
+
+def table(header: list[str], rows: list[list]) -> list[str]:
+    """A markdown table."""
+    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return lines
+
+
+def method_name(summary: dict) -> str:
+    vlm = summary.get("vlm")
+    if not vlm:
+        return str(summary.get("agent"))
+    note = " (stand-in)" if summary.get("vlm_stand_in") else ""
+    return f"{summary.get('agent')} + {vlm}{note}"
+
+
+def render_report(summary: dict) -> str:
+    s = summary
+    out = [f"# Evaluation: {method_name(s)}", ""]
+    out += [f"* episodes: {s['episodes']} ({s['errors']} raised an error)",
+            f"* episode file: `{s.get('episodes_file')}`, step limit {s.get('max_steps')}"]
+    if s.get("vlm_note"):
+        out.append(f"* VLM: {s['vlm']}: {s['vlm_note']}")
+    if s.get("vlm_calls_per_episode") is not None:
+        out.append(f"* VLM calls per episode (median): {s['vlm_calls_per_episode']:g}")
+    if s.get("episodes_with_vlm_errors"):
+        out.append(f"* **{s['episodes_with_vlm_errors']} episode(s) had VLM questions with no "
+                   "answer** (the agent fell back to the nearest frontier there)")
+    out += ["", "## Overall", "", "SR, SPL and EoS in percent (EoS = SPL / SR).", ""]
+    out += table(["Method", "episodes", "SR↑", "SPL↑", "EoS↑"],
+                 [[method_name(s), s["episodes"], pct(s["SR"]), pct(s["SPL"]), pct(s["EoS"])]])
+    out += ["", "## Per scene", ""]
+    rows = [[f"`{scene}`", r["episodes"], pct(r["SR"]), pct(r["SPL"]), pct(r["EoS"])]
+            for scene, r in s["per_scene"].items()]
+    rows.append(["**Avg**", s["episodes"], pct(s["SR"]), pct(s["SPL"]), pct(s["EoS"])])
+    out += table(["scene", "episodes", "SR↑", "SPL↑", "EoS↑"], rows)
+    eos = s["eos_across_scenes"]
+    cv = "-" if eos["cv"] is None else f"{eos['cv']:.3f}"
+    out += ["", f"EoS across scenes: median {pct(eos['median'])}, mean {pct(eos['mean'])}, "
+                f"coefficient of variation {cv}."]
+    if eos["scenes_without_eos"]:
+        out.append(f"Left out (SR = 0, EoS undefined): {len(eos['scenes_without_eos'])} "
+                   f"scene(s): " + ", ".join(f"`{x}`" for x in eos["scenes_without_eos"]))
+    out += ["", "## Per goal category", ""]
+    out += table(["category", "episodes", "SR↑", "SPL↑", "EoS↑"],
+                 [[goal, r["episodes"], pct(r["SR"]), pct(r["SPL"]), pct(r["EoS"])]
+                  for goal, r in s["per_category"].items()])
+    out += _failure_tables(s)
+    out += ["", "## Plots", ""]
+    out += [f"![{title}]({name})" for name, title in PLOTS.items()]
+    return "\n".join(out) + "\n"
+
+
+def _failure_tables(s: dict) -> list[str]:
+    failed = sum(s["failures"].values())
+    out = ["", "## Failures", "", f"{failed} failure(s) of {s['episodes']} episodes.", ""]
+    out += table(["cause", "episodes", "% of failures"],
+                 [[cause, n, pct(n / failed) if failed else "-"]
+                  for cause, n in s["failures"].items()])
+    if s["failures_by_category"]:
+        out += ["", "By goal category:", ""]
+        out += table(["category", *FAILURE_CAUSES],
+                     [[goal, *(counts[c] for c in FAILURE_CAUSES)]
+                      for goal, counts in s["failures_by_category"].items()])
+    return out

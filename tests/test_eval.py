@@ -1,0 +1,295 @@
+"""``effinav eval`` end to end: real worker processes, real files, a resumed run, a torn
+line, an episode that raises, recordings of failures only, and --compare."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import multiprocessing
+import shutil
+import struct
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+from app.cli import main as cli_main
+from app.eval_pool import run_local
+from app.eval_worker import EvalOptions
+from effinav.episodes import make_episodes_for_generated, write_episodes
+from effinav.eval.failures import FAILURE_CAUSES, OTHERS
+from effinav.eval.results import load_results, result_key
+from effinav.settings import RunConfig
+from tests.conftest import PROJECT_ROOT
+
+MAX_STEPS = "40"
+HABITAT_SCENE = "hm3d_v0.2/val/00800-TEEsavR23oF/TEEsavR23oF.basis.glb"
+SUMMARY_KEYS = {"SR", "SPL", "EoS", "episodes", "errors", "per_scene", "eos_across_scenes",
+                "per_category", "failures", "failures_by_category", "vlm_calls_per_episode",
+                "agent", "vlm", "config", "max_steps"}
+
+
+def effinav(*args: str, timeout: float = 240) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "app.cli", *args], cwd=PROJECT_ROOT,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def make_episodes():
+    """Two short episodes and two long ones in two houses that both use ids "0" and "1" (so
+    results must be keyed by scene too), and one in a Habitat scene the simulator cannot
+    build (it must become an error line)."""
+    easy = make_episodes_for_generated([1], per_house=2, seed=0, num_rooms=2,
+                                       geodesic_band=(1.0, 3.0))
+    hard = make_episodes_for_generated([2], per_house=2, seed=0, num_rooms=4,
+                                       geodesic_band=(6.0, 30.0))
+    return [*easy, *hard, dataclasses.replace(easy[0], scene_id=HABITAT_SCENE)]
+
+
+@pytest.fixture(scope="module")
+def episodes_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("eval") / "eps.json.gz"
+    write_episodes(path, make_episodes())
+    return path
+
+
+@pytest.fixture(scope="module")
+def first_run(episodes_file, tmp_path_factory):
+    out = tmp_path_factory.mktemp("eval") / "frontier"
+    result = effinav("eval", "--episodes", str(episodes_file), "--agent", "frontier",
+                     "--workers", "2", "--max-steps", MAX_STEPS, "--out", str(out),
+                     "--record", "failures")
+    assert result.returncode == 0, result.stderr
+    return out, result
+
+
+def lines_of(out) -> list[dict]:
+    return [json.loads(raw) for raw in (out / "results.jsonl").read_text().splitlines()]
+
+
+@pytest.mark.slow
+def test_results_have_one_line_per_episode_keyed_by_scene(first_run):
+    out, result = first_run
+    lines = lines_of(out)
+    assert len(lines) == 5
+    assert len({result_key(line) for line in lines}) == 5
+    assert {line["episode_id"] for line in lines} == {"0", "1"}
+    for line in lines:
+        assert {"scene_id", "goal", "success", "spl", "steps", "path_length",
+                "geodesic_distance", "collisions", "distance_to_goal", "stop_reason",
+                "failure", "vlm_calls", "recording", "error"} <= set(line)
+        assert (line["failure"] is None) == bool(line["success"])
+        assert line["failure"] is None or line["failure"] in FAILURE_CAUSES
+        assert 0 <= line["steps"] <= int(MAX_STEPS)
+    assert "5 episodes (1 errors)" in result.stdout
+    assert "eval" in result.stderr and "SR" in result.stderr  # the progress bar
+
+
+@pytest.mark.slow
+def test_an_episode_that_raises_is_an_error_line_and_the_run_goes_on(first_run):
+    lines = lines_of(first_run[0])
+    errors = [line for line in lines if line["error"]]
+    assert [line["scene_id"] for line in errors] == [HABITAT_SCENE]
+    assert errors[0]["failure"] == OTHERS and "Habitat" in errors[0]["error"]
+    assert all(line["steps"] > 0 for line in lines if not line["error"])
+
+
+@pytest.mark.slow
+def test_summary_agrees_with_the_lines(first_run):
+    out, _ = first_run
+    lines, summary = lines_of(out), json.loads((out / "summary.json").read_text())
+    assert SUMMARY_KEYS <= set(summary)
+    n = len(lines)
+    assert summary["episodes"] == n and summary["errors"] == 1
+    assert summary["SR"] == pytest.approx(sum(bool(x["success"]) for x in lines) / n)
+    assert summary["SPL"] == pytest.approx(sum(x["spl"] for x in lines) / n)
+    if summary["SR"] > 0:
+        assert summary["EoS"] == pytest.approx(summary["SPL"] / summary["SR"])
+    assert set(summary["per_scene"]) == {x["scene_id"] for x in lines}
+    assert sum(s["episodes"] for s in summary["per_scene"].values()) == n
+    assert sum(summary["failures"].values()) == sum(not x["success"] for x in lines)
+    assert summary["failures"][OTHERS] >= 1
+    assert summary["agent"] == "frontier" and summary["vlm"] is None
+    assert summary["config"]["episode"]["max_steps"] == int(MAX_STEPS)
+    assert summary["vlm_calls_per_episode"] is None
+
+
+@pytest.mark.slow
+def test_report_has_the_papers_tables(first_run):
+    out, _ = first_run
+    report = (out / "report.md").read_text()
+    assert "| Method | episodes | SR↑ | SPL↑ | EoS↑ |" in report
+    assert "| scene | episodes | SR↑ | SPL↑ | EoS↑ |" in report
+    for scene in {x["scene_id"] for x in lines_of(out)}:
+        assert f"| `{scene}` |" in report
+    assert "| **Avg** |" in report and "| cause | episodes | % of failures |" in report
+
+
+@pytest.mark.slow
+def test_plots_are_valid_pngs(first_run):
+    for name in ("per_scene.png", "eos.png", "failures.png"):
+        data = (first_run[0] / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR"
+        width, height = struct.unpack(">II", data[16:24])
+        assert width >= 300 and height >= 200
+
+
+@pytest.mark.slow
+def test_record_failures_keeps_only_the_recordings_of_failures(first_run):
+    out, _ = first_run
+    lines = lines_of(out)
+    kept = sorted(p.name for p in (out / "recordings").iterdir())
+    assert all(not name.startswith(".") for name in kept), "temporary recordings left behind"
+    ran_and_failed = [x for x in lines if not x["success"] and not x["error"]]
+    assert len(kept) == len(ran_and_failed) >= 1
+    for line in lines:
+        if line["success"] or line["error"]:
+            assert line["recording"] is None
+        else:
+            assert (out / "recordings" / line["recording"].split("/")[-1]).stat().st_size > 1000
+
+
+@pytest.mark.slow
+def test_resume_reruns_exactly_the_missing_episodes_and_repairs_a_torn_line(
+        first_run, episodes_file, tmp_path):
+    out = tmp_path / "resumed"
+    shutil.copytree(first_run[0], out)
+    raw = (out / "results.jsonl").read_text().splitlines(keepends=True)
+    lines = [json.loads(x) for x in raw]
+    error = next(i for i, x in enumerate(lines) if x["error"])
+    shortest = min((i for i, x in enumerate(lines) if not x["error"]),
+                   key=lambda i: lines[i]["steps"])
+    kept = [x for i, x in enumerate(raw) if i not in (error, shortest)]
+    torn = raw[shortest][: len(raw[shortest]) // 2]
+    (out / "results.jsonl").write_text("".join(kept) + torn)
+    result = effinav("eval", "--episodes", str(episodes_file), "--agent", "frontier",
+                     "--workers", "1", "--max-steps", MAX_STEPS, "--out", str(out),
+                     "--record", "failures", "--resume")
+    assert result.returncode == 0, result.stderr
+    after = lines_of(out)
+    assert len(after) == 5 and len({result_key(x) for x in after}) == 5
+    rerun = {result_key(x) for x in after[len(kept):]}
+    assert rerun == {result_key(lines[error]), result_key(lines[shortest])}
+    assert load_results(out / "results.jsonl") == after
+
+
+@pytest.mark.slow
+def test_a_new_or_a_different_run_refuses_a_folder_with_results(first_run, episodes_file,
+                                                                capsys):
+    code = cli_main(["eval", "--episodes", str(episodes_file), "--agent", "frontier",
+                     "--out", str(first_run[0])])
+    assert code == 2 and "--resume" in capsys.readouterr().err
+    code = cli_main(["eval", "--episodes", str(episodes_file), "--agent", "random",
+                     "--max-steps", MAX_STEPS, "--out", str(first_run[0]), "--resume"])
+    assert code == 2 and "different run (changed: agent)" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_compare_prints_both_runs_and_writes_nothing(first_run, tmp_path, capsys):
+    a = first_run[0]
+    b = tmp_path / "b"
+    b.mkdir()
+    lines = lines_of(a)
+    flipped = next(x for x in lines if not x["error"])
+    flipped.update(success=not flipped["success"], spl=0.5 if not flipped["success"] else 0.0)
+    (b / "results.jsonl").write_text("".join(json.dumps(x) + "\n" for x in lines[:-1]))
+    before = {p: p.stat().st_mtime_ns for d in (a, b) for p in d.rglob("*")}
+    assert cli_main(["eval", "--compare", str(a), str(b)]) == 0
+    text = capsys.readouterr().out
+    assert "episodes in common: 4 (only in A: 1, only in B: 0)" in text
+    assert "| run | episodes | SR↑ | SPL↑ | EoS↑ |" in text and "ΔSPL" in text
+    assert "Episodes where success differs: 1" in text
+    assert f"| `{flipped['scene_id']}` | {flipped['episode_id']} |" in text
+    assert {p: p.stat().st_mtime_ns for d in (a, b) for p in d.rglob("*")} == before
+
+
+@pytest.mark.slow
+def test_a_worker_that_dies_costs_only_its_episode(tmp_path):
+    """Kill the worker mid-episode: that episode becomes an error line, a fresh worker runs
+    the next one."""
+    episodes = make_episodes()
+    config = RunConfig()
+    options = EvalOptions(agent="frontier", vlm="oracle", vlm_url=None, vlm_model=None,
+                          vlm_timeout=None, seed=0, config=config)
+
+    def kill_soon():
+        time.sleep(2.0)
+        for child in multiprocessing.active_children():
+            child.kill()
+
+    killer = threading.Thread(target=kill_soon)
+    killer.start()
+    lines = list(run_local([episodes[2], episodes[4]], options, workers=1))
+    killer.join()
+    assert [x["scene_id"] for x in lines] == [episodes[2].scene_id, HABITAT_SCENE]
+    assert "worker process died" in lines[0]["error"] and lines[0]["failure"] == OTHERS
+    assert "Habitat" in lines[1]["error"]
+
+
+# -- the files, without running episodes ------------------------------------------------------
+def result(scene: str, episode: str, success: bool, spl: float = 0.0, **extra) -> dict:
+    return {"scene_id": scene, "episode_id": episode, "goal": "bed", "success": success,
+            "spl": spl, "path_length": 3.0, "geodesic_distance": 2.0, "steps": 10,
+            "failure": None if success else "Timeout", "error": None, **extra}
+
+
+def test_a_torn_last_line_is_cut_off_and_a_lost_newline_restored(tmp_path):
+    path = tmp_path / "results.jsonl"
+    whole = [json.dumps(result("s", str(i), True, 0.5)) + "\n" for i in range(3)]
+    path.write_text("".join(whole[:2]) + whole[2][:20])
+    assert [x["episode_id"] for x in load_results(path)] == ["0", "1"]
+    assert path.read_text().endswith(whole[2][:20]), "no repair without repair=True"
+    assert len(load_results(path, repair=True)) == 2
+    assert path.read_text() == "".join(whole[:2])
+    path.write_text("".join(whole)[:-1])
+    assert len(load_results(path, repair=True)) == 3
+    assert path.read_text() == "".join(whole)
+
+
+def test_damage_before_the_last_line_and_repeated_episodes_are_refused(tmp_path):
+    path = tmp_path / "results.jsonl"
+    line = json.dumps(result("s", "0", True)) + "\n"
+    path.write_text(line + "{not json\n" + line.replace('"0"', '"1"'))
+    with pytest.raises(ValueError, match="line 2"):
+        load_results(path)
+    path.write_text(line + line)
+    with pytest.raises(ValueError, match="appears twice"):
+        load_results(path)
+
+
+def test_summary_counts_errors_as_failures_and_leaves_eos_undefined_at_sr_zero():
+    from effinav.eval.summary import summarize_run
+
+    lines = [result("a", "0", True, 0.8), result("a", "1", False),
+             result("b", "0", False, failure=OTHERS, error="SceneUnavailableError: x"),
+             result("b", "1", False, evidence={"vlm_errors": 2})]
+    summary = summarize_run(lines, {"agent": "frontier"})
+    assert summary["SR"] == 0.25 and summary["SPL"] == pytest.approx(0.2)
+    assert summary["EoS"] == pytest.approx(0.8)
+    assert summary["per_scene"]["b"]["EoS"] is None
+    assert summary["eos_across_scenes"]["scenes_without_eos"] == ["b"]
+    assert summary["failures"] == {"Constraint Map": 0, "Semantic Understanding": 0,
+                                   "Category Mismatch": 0, "Timeout": 2, OTHERS: 1}
+    assert summary["errors"] == 1 and summary["episodes_with_vlm_errors"] == 1
+    assert summary["agent"] == "frontier"
+
+
+def test_eval_has_help_with_an_example(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        cli_main(["eval", "--help"])
+    assert exit_info.value.code == 0
+    assert "example:" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("success", [True, False])
+def test_report_and_plots_cope_with_all_successes_or_none(success, tmp_path):
+    from effinav.eval.plots import write_plots
+    from effinav.eval.report import render_report
+    from effinav.eval.summary import summarize_run
+
+    summary = summarize_run([result("a", "0", success, 0.7 if success else 0.0)],
+                            {"agent": "random", "vlm": None})
+    assert "| **Avg** |" in render_report(summary)
+    for path in write_plots(summary, tmp_path):
+        assert path.read_bytes()[:4] == b"\x89PNG"
