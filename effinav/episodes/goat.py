@@ -25,8 +25,12 @@ import math
 import re
 from pathlib import PurePosixPath
 
-from effinav.episodes.habitat_frame import position_from_habitat, yaw_from_habitat
-from effinav.episodes.model import GoalInstance, ObjectNavEpisode, ViewPoint
+from effinav.episodes.habitat_frame import (
+    position_from_habitat,
+    view_points_from_habitat,
+    yaw_from_habitat,
+)
+from effinav.episodes.model import GoalInstance, ObjectNavEpisode
 from effinav.sim.categories import canonical_category
 from effinav.types import Pose
 
@@ -119,12 +123,7 @@ def _goal_from_goat(raw: dict, category: str, episode_id: str) -> GoalInstance:
         raise ValueError(
             f"GOAT episode {episode_id!r}: goal object_id {name!r} does not end in a number"
         )
-    view_points = []
-    for vp in raw.get("view_points") or []:
-        state = vp["agent_state"]
-        vx, vy, floor = position_from_habitat(state["position"])
-        pose = Pose(vx, vy, yaw_from_habitat(state["rotation"]))
-        view_points.append(ViewPoint(pose, floor_height=floor, iou=vp.get("iou")))
+    view_points = view_points_from_habitat(raw)
     return GoalInstance(
         object_id=int(number.group(1)),
         object_category=category,

@@ -20,10 +20,11 @@ from effinav.episodes.goat import episodes_from_goat, is_goat_document
 from effinav.episodes.habitat_frame import (
     position_from_habitat,
     position_to_habitat,
+    view_points_from_habitat,
     yaw_from_habitat,
     yaw_to_habitat,
 )
-from effinav.episodes.model import GoalInstance, ObjectNavEpisode, ViewPoint
+from effinav.episodes.model import GoalInstance, ObjectNavEpisode
 from effinav.sim.categories import CATEGORY_INFO, category_index
 from effinav.types import Pose
 
@@ -218,12 +219,7 @@ def _episode_to_habitat(episode: ObjectNavEpisode) -> dict:
 
 
 def _goal_from_habitat(raw: dict) -> GoalInstance:
-    view_points = []
-    for vp in raw.get("view_points") or []:
-        state = vp["agent_state"]
-        x, y, height = position_from_habitat(state["position"])
-        pose = Pose(x, y, yaw_from_habitat(state["rotation"]))
-        view_points.append(ViewPoint(pose, floor_height=height, iou=vp.get("iou")))
+    view_points = view_points_from_habitat(raw)
     return GoalInstance(
         object_id=int(raw["object_id"]),
         object_category=raw["object_category"],

@@ -14,7 +14,8 @@ from __future__ import annotations
 
 import math
 
-from effinav.types import wrap_angle
+from effinav.episodes.model import ViewPoint
+from effinav.types import Pose, wrap_angle
 
 
 def position_from_habitat(position) -> tuple[float, float, float]:
@@ -48,3 +49,14 @@ def yaw_to_habitat(yaw: float) -> list[float]:
     """Our yaw -> Habitat quaternion ``[x, y, z, w]``: ``yaw - pi/2`` about Habitat's +y."""
     theta = yaw - math.pi / 2
     return [0.0, math.sin(theta / 2), 0.0, math.cos(theta / 2)]
+
+
+def view_points_from_habitat(raw_goal: dict) -> tuple[ViewPoint, ...]:
+    """A Habitat goal's ``view_points`` (agent states, y-up) as ViewPoints in our frame."""
+    view_points = []
+    for vp in raw_goal.get("view_points") or []:
+        state = vp["agent_state"]
+        x, y, height = position_from_habitat(state["position"])
+        pose = Pose(x, y, yaw_from_habitat(state["rotation"]))
+        view_points.append(ViewPoint(pose, floor_height=height, iou=vp.get("iou")))
+    return tuple(view_points)

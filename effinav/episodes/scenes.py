@@ -64,8 +64,9 @@ def resolve_scene(
     raise SceneUnavailableError(
         f"scene {scene_id!r} (episode {episode.episode_id!r}) is a Habitat scene: its mesh is not "
         "available to the built-in simulator, which runs only 'generated/<seed>' and "
-        "'procthor/<file>/<index>' scenes. Run it with the Habitat backend (the optional "
-        "'habitat' extra: pip install 'effinav[habitat]') and the scene dataset installed."
+        "'procthor/<file>/<index>' scenes. Run it with the Habitat backend: --env habitat "
+        "--scenes-dir DIR, with habitat-sim installed (conda install habitat-sim -c aihabitat; "
+        "pip install 'effinav[habitat]' adds habitat-lab)."
     )
 
 
