@@ -38,6 +38,11 @@ else
 fi
 .venv/bin/python -m pip install -q -e ".[${extras}]"
 
+if [ "$target" = test ]; then
+  # The Azure Kinect tests play a real recording through a worker in its own numpy < 2 venv.
+  ./scripts/setup-kinect-venv.sh
+fi
+
 if [ "$target" = demo ]; then
   exec .venv/bin/effinav demo
 else

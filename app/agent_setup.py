@@ -23,9 +23,10 @@ def add_agent_args(parser: argparse.ArgumentParser, default: str = "frontier") -
     vlm.add_argument("--vlm-model", help="model name (openai) or local folder (transformers)")
     vlm.add_argument("--vlm-timeout", type=float, help="seconds per VLM request")
     det = parser.add_argument_group("goal detection")
-    det.add_argument("--detector", default="auto", choices=("auto", "gt", "vlm"),
+    det.add_argument("--detector", default="auto", choices=("auto", "gt", "vlm", "none"),
                      help="gt: the simulator's ground truth; vlm: Qwen2.5-VL grounding through "
-                          "the --vlm backend; auto (default): gt in simulators, vlm otherwise")
+                          "the --vlm backend; none: never detect (map only); auto (default): "
+                          "gt in simulators, else vlm, or none when --vlm is the oracle")
     det.add_argument("--segmenter", default="depth",
                      help="depth (default, no weights) or mobilesam[:PATH/mobile_sam.pt]")
 
@@ -38,7 +39,12 @@ def build_agent(args: argparse.Namespace, config: RunConfig, room_lookup=None,
     if args.agent == "random":
         from effinav.agents.random_agent import RandomAgent
 
-        return RandomAgent(seed=args.seed)
+        return RandomAgent(seed=getattr(args, "seed", 0))
+    if args.agent == "effinav" and not has_ground_truth and _is_oracle(args):
+        raise ValueError(
+            "--vlm oracle answers from simulator ground truth, which real frames do not have: "
+            "give a real VLM (--vlm openai --vlm-url URL, --vlm transformers, "
+            "--vlm replay:FILE.jsonl), or --agent frontier to map without decisions")
     detector = build_detector(args, config, has_ground_truth)
     if args.agent == "frontier":
         from effinav.agents.frontier import FrontierAgent
@@ -53,8 +59,17 @@ def build_detector(args: argparse.Namespace, config: RunConfig, has_ground_truth
     """The goal detector: ground truth where a simulator gives it (and --detector auto), else
     Qwen2.5-VL grounding through the VLM backend, with the chosen segmenter for masks."""
     choice = getattr(args, "detector", "auto")
+    if choice == "gt" and not has_ground_truth:
+        raise ValueError("--detector gt reads simulator ground truth, which real frames do not "
+                         "have; use --detector vlm with a real --vlm, or --detector none")
     if choice == "gt" or (choice == "auto" and has_ground_truth):
         return GroundTruthDetector(config.gt_detector)
+    if choice == "none" or (choice == "auto" and _is_oracle(args)):
+        # Real frames and only the offline oracle: nothing can ground the goal, so the agent
+        # maps and explores and never claims a find (the summary says detector: none).
+        from effinav.perception.no_detector import NoDetector
+
+        return NoDetector()
     from effinav.perception.qwen_detector import VLMDetector
     from effinav.perception.segmenter import make_segmenter
 
@@ -63,6 +78,11 @@ def build_detector(args: argparse.Namespace, config: RunConfig, has_ground_truth
         raise ValueError("the oracle stand-in cannot detect objects; use --detector gt in the "
                          "simulator, or a real --vlm (openai, transformers) for --detector vlm")
     return VLMDetector(vlm, segmenter=make_segmenter(getattr(args, "segmenter", "depth")))
+
+
+def _is_oracle(args: argparse.Namespace) -> bool:
+    """Whether --vlm names the offline ground-truth stand-in (``oracle`` or ``oracle:RATE``)."""
+    return str(getattr(args, "vlm", "oracle") or "oracle").split(":", 1)[0] == "oracle"
 
 
 def build_vlm(args: argparse.Namespace, room_lookup=None):

@@ -18,7 +18,8 @@ from effinav.vlm.prompts import PromptError
 USER_ERRORS = (ConfigError, FileNotFoundError, ValueError, SceneUnavailableError, PromptError)
 """Errors that mean "fix your input", printed as one line instead of a traceback."""
 
-COMMANDS = ["demo", "run", "episodes", "bench", "config", "inspect", "compare", "replay", "eval"]
+COMMANDS = ["demo", "run", "episodes", "bench", "config", "inspect", "compare", "replay", "eval",
+            "live"]
 
 
 def build_parser() -> argparse.ArgumentParser:

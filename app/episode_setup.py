@@ -2,7 +2,10 @@
 
 ``--env sim`` generates a house for ``--seed`` that is guaranteed to hold the goal category;
 ``--env procthor`` loads house ``--house-index`` of a ProcTHOR file; ``--episodes FILE
---episode-id ID`` replays a stored episode in whichever house its scene id names.
+--episode-id ID`` replays a stored episode in whichever house its scene id names; ``--env
+habitat --episodes FILE --scenes-dir DIR`` runs a stored Habitat episode (HM3D ObjectNav, OVON,
+GOAT-Bench) in habitat-sim, with DIR the scene dataset root; ``--env kinect-playback
+--recording FILE.mkv`` plays real Azure Kinect frames (app.real_setup).
 """
 
 from __future__ import annotations
@@ -11,6 +14,7 @@ import argparse
 from dataclasses import dataclass
 from pathlib import Path
 
+from effinav.envs.base import Env
 from effinav.envs.sim_env import SimEnv
 from effinav.episodes.maker import make_episodes
 from effinav.episodes.model import ObjectNavEpisode
@@ -20,12 +24,16 @@ from effinav.sim.categories import canonical_category
 from effinav.sim.house import House
 
 SIM_ENVS = ("sim", "procthor")
+ENVS = (*SIM_ENVS, "habitat", "kinect-playback")
 
 
 def add_episode_args(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("episode")
-    group.add_argument("--env", default="sim", choices=SIM_ENVS,
-                       help="sim: a generated house; procthor: a ProcTHOR house (default sim)")
+    group.add_argument("--env", default="sim", choices=ENVS,
+                       help="sim: a generated house; procthor: a ProcTHOR house; habitat: a "
+                            "stored episode in habitat-sim (needs --episodes and --scenes-dir); "
+                            "kinect-playback: a recorded Azure Kinect clip (needs --recording; "
+                            "default sim)")
     group.add_argument("--goal", default=None,
                        help="goal category, e.g. bed, toilet, 'table lamp' (default bed)")
     group.add_argument("--goals", default=None,
@@ -40,18 +48,33 @@ def add_episode_args(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--house-index", type=int, default=0, help="house of --houses to load")
     group.add_argument("--episodes", metavar="FILE", help="episode file (Habitat schema)")
     group.add_argument("--episode-id", help="which episode of --episodes to run")
+    group.add_argument("--recording", metavar="FILE.mkv",
+                       help="Azure Kinect recording for --env kinect-playback")
+    group.add_argument("--camera-height", type=float, default=0.88,
+                       help="camera height above the floor in metres, for real frames "
+                            "(default 0.88)")
+    group.add_argument("--scenes-dir", metavar="DIR",
+                       help="--env habitat: the scene dataset root (habitat-lab's "
+                            "data/scene_datasets, holding e.g. hm3d_v0.2/)")
 
 
 @dataclass
 class EpisodeSetup:
-    house: House
+    house: House | None
+    """The built-in simulator's house; None for Habitat, whose scene lives in habitat-sim."""
     episode: ObjectNavEpisode
-    env: SimEnv
+    env: Env
+    has_ground_truth = True
+    """Simulated observations carry semantic images (the gt detector and the oracle read
+    them); real-data setups (app.real_setup.RealSetup) say False."""
 
     def room_lookup(self, x: float, y: float) -> str | None:
-        """Ground truth for the oracle stand-in: the room type at (x, y)."""
+        """Ground truth for the oracle stand-in: the room type at (x, y); None without a
+        house."""
         from effinav.envs.sim_env import room_at
 
+        if self.house is None:
+            return None
         room = room_at(self.house, x, y)
         return room.room_type if room is not None else None
 
@@ -61,7 +84,14 @@ class EpisodeSetup:
 
 
 def build_episode(args: argparse.Namespace, config: RunConfig) -> EpisodeSetup:
-    """The house, the episode and a SimEnv ready to reset, or a ValueError naming the problem."""
+    """The house, the episode and an env ready to reset, or a ValueError naming the problem
+    (a RealSetup, without house or ground truth, for ``--env kinect-playback``)."""
+    if getattr(args, "env", None) == "kinect-playback":
+        from app.real_setup import build_kinect_playback
+
+        return build_kinect_playback(args, config)
+    if getattr(args, "env", None) == "habitat":
+        return habitat_episode_setup(args)
     if args.episodes:
         return stored_episode_setup(_stored_episode(args), args.houses, args.assets, config)
     goals = _goals(args)
@@ -89,6 +119,19 @@ def stored_episode_setup(episode: ObjectNavEpisode, houses, assets,
     house = resolve_scene(episode, houses, assets)
     env = SimEnv(house, config.sim, success_distance=config.episode.success_distance)
     return EpisodeSetup(house, episode, env)
+
+
+def habitat_episode_setup(args: argparse.Namespace) -> EpisodeSetup:
+    """A stored episode in a HabitatEnv. The episode's scene files are checked before
+    habitat-sim is imported, so that a wrong --scenes-dir is reported as such on machines
+    without habitat-sim too."""
+    if not args.episodes or not args.scenes_dir:
+        raise ValueError("--env habitat needs --episodes FILE and --scenes-dir DIR")
+    from effinav.envs.habitat_env import HabitatEnv, scene_paths
+
+    episode = _stored_episode(args)
+    scene_paths(episode, args.scenes_dir)
+    return EpisodeSetup(None, episode, HabitatEnv(args.scenes_dir))
 
 
 def _goals(args: argparse.Namespace) -> list[str]:

@@ -19,7 +19,8 @@ from effinav.settings import RunConfig
 def register(sub) -> None:
     parser = add_parser(
         sub, "run", "Run one episode and record it.",
-        "effinav run --env sim --agent frontier --goal bed --seed 3 --json",
+        "effinav run --env sim --agent frontier --goal bed --seed 3 --json\n"
+        "  effinav run --env kinect-playback --recording clip.mkv --agent frontier --json",
     )
     add_episode_args(parser)
     add_agent_args(parser)
@@ -47,9 +48,13 @@ def main(args) -> int:
 def run_from_args(args, config: RunConfig, run_name: str):
     """Build the episode and the agent from ``args``, run it, record it; shared with demo."""
     setup = build_episode(args, config)
-    agent = build_agent(args, config, room_lookup=setup.room_lookup)
+    agent = build_agent(args, config, room_lookup=setup.room_lookup,
+                        has_ground_truth=setup.has_ground_truth)
     sinks = SinkOptions.from_args(args, default_name=f"{run_name}-{setup.recording_name}")
-    outcome = run_recorded(setup, agent, config, run_name, sinks if sinks.any else None)
+    try:
+        outcome = run_recorded(setup, agent, config, run_name, sinks if sinks.any else None)
+    finally:
+        setup.env.close()  # a Kinect playback holds a worker process
     if outcome.stop_reason == "interrupted":
         print("interrupted: the episode was ended and marked interrupted", file=sys.stderr)
     return outcome
@@ -68,7 +73,10 @@ def run_recorded(setup, agent, config: RunConfig, run_name: str, sinks: SinkOpti
 
         logger = EpisodeLogger(stream, category_names=list(CATEGORIES))
         first = setup.env.reset(episode)
-        logger.log_static(_description(run_name, setup, config), first, {
+        describe = getattr(setup, "describe", None)
+        description = (describe(run_name, config) if describe is not None
+                       else _description(run_name, setup, config))
+        logger.log_static(description, first, {
             "episode_id": episode.episode_id, "scene_id": episode.scene_id,
             "goal": episode.object_category, "agent": run_name, "config": to_dict(config),
         })
@@ -87,11 +95,13 @@ def run_recorded(setup, agent, config: RunConfig, run_name: str, sinks: SinkOpti
 
 def _description(run_name: str, setup, config: RunConfig) -> str:
     ep = setup.episode
+    house = setup.house
+    contents = (f" ({len(house.rooms)} rooms, {len(house.objects)} objects)"
+                if house is not None else "")
     return (
         f"# EffiNav episode\n\n"
         f"* agent: **{run_name}**\n* goal: **{ep.object_category}**\n"
-        f"* scene: `{ep.scene_id}` ({len(setup.house.rooms)} rooms, "
-        f"{len(setup.house.objects)} objects), episode `{ep.episode_id}`\n"
+        f"* scene: `{ep.scene_id}`{contents}, episode `{ep.episode_id}`\n"
         f"* start: ({ep.start_pose.x:.2f}, {ep.start_pose.y:.2f}), geodesic distance "
         f"{ep.geodesic_distance:.2f} m\n* step limit: {config.episode.max_steps}\n"
     )

@@ -1,0 +1,113 @@
+"""``effinav live``: the agent on the real robot, through the same runner and logger as the sim.
+
+Without ``--allow-motion`` it is a dry run: Kinect frames (and Go2 odometry, when a robot is
+attached) go through perception, mapping and the decisions, every chosen action is logged,
+and the base gets no velocity command. With it, each action is driven closed-loop on
+odometry with speed limits and a watchdog, and the robot is stopped at the end of the run, on
+Ctrl-C and on any error (effinav.robots.go2). ``--recording FILE.mkv`` stands in for the
+live Kinect, so the whole path runs without a camera attached.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from app.agent_setup import add_agent_args, build_agent
+from app.commands.common import add_config_args, add_parser
+from app.commands.run import run_recorded
+from app.real_setup import RealSetup, real_episode, real_goal
+from app.sinks import SinkOptions, add_sink_args
+from effinav.config import resolve
+from effinav.settings import RunConfig
+
+
+def register(sub) -> None:
+    parser = add_parser(
+        sub, "live", "Run the agent on the Go2 + Azure Kinect (a dry run unless --allow-motion).",
+        'effinav live --robot go2 --camera kinect --goal "teddy bear" --agent effinav '
+        "--vlm openai --vlm-url http://127.0.0.1:8000/v1 --serve",
+    )
+    parser.add_argument("--robot", default="go2", choices=("go2", "none"),
+                        help="go2: odometry (and, with --allow-motion, motion) from a Unitree "
+                             "Go2 over DDS; none: camera only (default go2)")
+    parser.add_argument("--camera", default="kinect", choices=("kinect",),
+                        help="the RGB-D camera (default kinect)")
+    parser.add_argument("--recording", metavar="FILE.mkv",
+                        help="play this Kinect recording instead of the live camera")
+    parser.add_argument("--goal", default="bed", help="what to find, free text (default bed)")
+    parser.add_argument("--allow-motion", action="store_true",
+                        help="let the robot move (default: a dry run that only perceives and "
+                             "decides)")
+    parser.add_argument("--network-interface", default="eth0",
+                        help="the interface wired to the Go2 (192.168.123.x; default eth0)")
+    parser.add_argument("--dds-domain", type=int, default=0,
+                        help="DDS domain id of the Go2 (default 0)")
+    parser.add_argument("--camera-height", type=float, default=0.88,
+                        help="camera height above the floor, metres (default 0.88)")
+    parser.add_argument("--max-steps", type=int, default=None,
+                        help="step limit (default episode.max_steps = 500)")
+    parser.add_argument("--json", action="store_true", help="print a one-line JSON summary")
+    add_agent_args(parser, default="effinav")
+    add_sink_args(parser)
+    add_config_args(parser)
+    parser.set_defaults(handler=main)
+
+
+def main(args) -> int:
+    config = resolve(RunConfig(), args.config, args.overrides)
+    if args.max_steps is not None:
+        config.episode.max_steps = args.max_steps
+    if args.allow_motion and args.robot == "none":
+        raise ValueError("--allow-motion needs --robot go2")
+    agent = build_agent(args, config, has_ground_truth=False)
+    setup = build_live_setup(args)
+    sinks = SinkOptions.from_args(args, default_name=f"live-{args.agent}-"
+                                                     f"{setup.recording_name}")
+    try:
+        outcome = run_recorded(setup, agent, config, f"live-{args.agent}",
+                               sinks if sinks.any else None)
+    finally:
+        setup.env.close()  # stops the robot, whatever happened
+    env = setup.env
+    outcome.extra.update({
+        "motion": bool(args.allow_motion),
+        "actions": [a.name.lower() for a in env.actions],
+        "action_outcomes": list(env.outcomes),
+    })
+    if args.json:
+        print(json.dumps(outcome.as_json()))
+    else:
+        print(f"{outcome.stop_reason}: {outcome.steps} steps "
+              f"({'moved' if args.allow_motion else 'dry run, no motion'}), "
+              f"recording {outcome.recording}")
+    if outcome.stop_reason == "interrupted":
+        print("interrupted: the robot was stopped", file=sys.stderr)
+        return 130
+    return 0
+
+
+def build_live_setup(args) -> RealSetup:
+    """Camera first (a missing recording or SDK fails before the robot is touched), then the
+    robot; the camera is closed again if the robot cannot connect."""
+    from effinav.envs.robot_env import RobotEnv
+    from effinav.robots.kinect_bridge import open_kinect
+
+    camera = open_kinect(args.recording)
+    robot = None
+    try:
+        if args.robot == "go2":
+            from effinav.robots.go2 import DdsTransport, Go2Robot
+
+            robot = Go2Robot(DdsTransport(args.network_interface, args.dds_domain))
+            robot.connect()
+    except BaseException:
+        camera.close()
+        raise
+    env = RobotEnv(camera, robot, allow_motion=args.allow_motion,
+                   camera_height=args.camera_height)
+    source = (f"Kinect recording `{args.recording}`" if args.recording else "live Kinect")
+    source += f", {'Go2 odometry' if robot else 'no robot'}"
+    source += ", **motion allowed**" if args.allow_motion else ", dry run (no motion)"
+    scene = "live/go2" if robot else "live/camera"
+    return RealSetup(episode=real_episode(scene, real_goal(args.goal)), env=env, source=source)

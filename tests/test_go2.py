@@ -1,0 +1,230 @@
+"""The Go2 driver: the pure controller against a simulated base, the safety paths of Go2Robot
+with a fake transport, and the real DDS stack against a fake Go2 process on the loopback
+interface (skipped, saying why, where unitree_sdk2py is not installed: the 'go2' extra)."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from effinav.robots.go2 import Go2Robot, Go2Transport
+from effinav.robots.go2_control import (
+    ActionController,
+    Go2ControlConfig,
+    Odometry,
+    Velocity,
+    map_pose,
+)
+from effinav.types import Action, Pose
+from tests.conftest import PROJECT_ROOT
+
+
+class SimClock:
+    def __init__(self):
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+class SimBase(Go2Transport):
+    """A point-mass Go2 in simulated time: integrates each Move for one control period."""
+
+    def __init__(self, clock: SimClock, start=(1.0, 2.0, 0.5), stale_after: float | None = None):
+        self.clock, (self.x, self.y, self.yaw) = clock, start
+        self.velocity = Velocity()
+        self.commands: list[Velocity] = []
+        self.stops = 0
+        self.stale_after = stale_after
+        self._stamp = 0.0
+
+    def connect(self) -> None:
+        pass
+
+    def odometry(self) -> Odometry:
+        if self.stale_after is None or self.clock.now < self.stale_after:
+            self._stamp = self.clock.now
+        return Odometry(self.x, self.y, self.yaw, self._stamp)
+
+    def move(self, velocity: Velocity) -> None:
+        self.commands.append(velocity)
+        self.velocity = velocity
+
+    def stop(self) -> None:
+        self.stops += 1
+        self.velocity = Velocity()
+
+    def disconnect(self) -> None:
+        pass
+
+    def advance(self, dt: float) -> None:
+        v = self.velocity
+        self.x += v.vx * math.cos(self.yaw) * dt
+        self.y += v.vx * math.sin(self.yaw) * dt
+        self.yaw += v.vyaw * dt
+        self.clock.now += dt
+
+
+def sim_robot(**kwargs) -> tuple[Go2Robot, SimBase]:
+    clock = SimClock()
+    base = SimBase(clock, **kwargs)
+    robot = Go2Robot(base, Go2ControlConfig(), clock=clock, sleep=base.advance)
+    robot.connect()
+    return robot, base
+
+
+def test_map_frame_starts_at_the_connect_pose():
+    origin = Odometry(1.0, 2.0, math.pi / 2, 0.0)
+    pose = map_pose(Odometry(1.0, 3.0, math.pi / 2, 0.0), origin)  # 1 m ahead of the origin
+    assert pose.x == pytest.approx(1.0) and pose.y == pytest.approx(0.0, abs=1e-9)
+    assert pose.yaw == pytest.approx(0.0)
+
+
+def test_turn_and_step_reach_their_targets_within_the_speed_limits():
+    robot, base = sim_robot()
+    assert robot.execute(Action.TURN_LEFT) == "reached"
+    assert robot.pose().yaw == pytest.approx(math.radians(30), abs=math.radians(3))
+    assert robot.execute(Action.MOVE_FORWARD) == "reached"
+    pose = robot.pose()
+    assert math.hypot(pose.x, pose.y) == pytest.approx(0.25, abs=0.03)
+    assert math.atan2(pose.y, pose.x) == pytest.approx(math.radians(30), abs=math.radians(4))
+    assert robot.execute(Action.TURN_RIGHT) == "reached"
+    assert robot.pose().yaw == pytest.approx(0.0, abs=math.radians(3))
+    cfg = robot.config
+    assert all(abs(c.vx) <= cfg.max_linear_speed and abs(c.vyaw) <= cfg.max_angular_speed
+               for c in base.commands)
+    assert base.stops == 3 and base.velocity == Velocity()  # each action ends in a stop
+
+
+def test_stale_odometry_stops_the_robot():
+    robot, base = sim_robot(stale_after=0.3)
+    assert robot.execute(Action.MOVE_FORWARD) == "stale_odometry"
+    assert base.stops == 1 and base.velocity == Velocity()
+    assert base.clock.now < 0.3 + 2 * robot.config.watchdog_s
+
+
+def test_blocked_robot_times_out_and_stops():
+    robot, base = sim_robot()
+    base.advance = lambda dt: setattr(base.clock, "now", base.clock.now + dt)  # never moves
+    robot._sleep = base.advance
+    assert robot.execute(Action.TURN_LEFT) == "timeout"
+    assert base.stops == 1
+
+
+def test_ctrl_c_and_errors_mid_action_stop_the_robot():
+    robot, base = sim_robot()
+
+    def interrupted(dt):
+        raise KeyboardInterrupt
+
+    robot._sleep = interrupted
+    with pytest.raises(KeyboardInterrupt):
+        robot.execute(Action.MOVE_FORWARD)
+    assert base.stops == 1 and base.commands  # it had started moving, then stopped
+    base.move = lambda velocity: (_ for _ in ()).throw(OSError("link down"))
+    with pytest.raises(OSError):
+        robot.execute(Action.TURN_LEFT)
+    assert base.stops == 2
+    robot.disconnect()
+    assert base.stops == 3 and not robot.connected
+
+
+def test_controller_refuses_to_update_before_start():
+    with pytest.raises(RuntimeError):
+        ActionController().update(Pose(0, 0, 0), 0.0, 0.0)
+
+
+# --- the DDS stack, against a fake Go2 process on the loopback interface -----------------
+
+def _dds_domain() -> int:
+    """A DDS domain of its own per test run (0 is the robot's; ids go up to 232)."""
+    return 100 + os.getpid() % 100
+
+
+@pytest.fixture
+def fake_go2(tmp_path):
+    pytest.importorskip("unitree_sdk2py", reason="the 'go2' extra (unitree_sdk2py) is absent")
+    domain, log = _dds_domain(), tmp_path / "requests.jsonl"
+    process = subprocess.Popen(
+        [sys.executable, str(PROJECT_ROOT / "tests" / "fake_go2.py"), "--domain", str(domain),
+         "--log", str(log), "--duration", "90"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=PROJECT_ROOT)
+    assert process.stdout.readline().strip() == "ready", process.stderr.read()
+    yield domain, log
+    process.terminate()
+    process.wait(timeout=10)
+
+
+def _requests(log) -> list[dict]:
+    return [json.loads(line) for line in log.read_text().splitlines()] if log.exists() else []
+
+
+def test_dds_driver_turns_on_odometry_and_stops_when_interrupted(fake_go2):
+    domain, log = fake_go2
+    env = dict(os.environ, PYTHONPATH=str(PROJECT_ROOT))
+    driver = subprocess.Popen([sys.executable, str(PROJECT_ROOT / "tests" / "go2_drive.py"),
+                               str(domain)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True, cwd=PROJECT_ROOT, env=env)
+    pose_line = driver.stdout.readline().split()
+    assert pose_line[:1] == ["pose"], driver.stderr.read()
+    assert float(pose_line[3]) == pytest.approx(math.radians(30), abs=math.radians(5))
+    assert abs(float(pose_line[1])) < 0.05 and pose_line[4] == "reached"
+    assert driver.stdout.readline().strip() == "driving"
+    time.sleep(1.0)  # walking now
+    interrupted_at = time.time()
+    driver.send_signal(signal.SIGINT)
+    driver.wait(timeout=20)
+    assert driver.returncode != 0  # the KeyboardInterrupt went on after the stop
+    time.sleep(0.5)
+    requests = _requests(log)
+    moves = [json.loads(r["parameter"]) for r in requests if r["api_id"] == 1008]
+    assert any(m["x"] > 0 for m in moves), "no forward Move arrived before the interrupt"
+    assert all(abs(m["x"]) <= 0.3 and abs(m["z"]) <= 0.6 for m in moves)
+    stops_after = [r for r in requests if r["api_id"] == 1003 and r["t"] >= interrupted_at]
+    assert stops_after, "no StopMove arrived after Ctrl-C"
+    last_move = [r for r in requests if r["api_id"] == 1008][-1]
+    assert json.loads(last_move["parameter"]) == {"x": 0.0, "y": 0.0, "z": 0.0}
+
+
+def _live(domain: int, *extra: str) -> subprocess.CompletedProcess:
+    from tests.conftest import shared_path
+
+    recording = shared_path("kinect", "recording.mkv")
+    from effinav.robots import kinect_bridge
+
+    if not kinect_bridge.pyk4a_in_process() and kinect_bridge.kinect_python() is None:
+        pytest.skip("no Kinect venv (.venv-kinect): run scripts/setup-kinect-venv.sh")
+    return subprocess.run(
+        [sys.executable, "-m", "app.cli", "live", "--robot", "go2", "--network-interface", "lo",
+         "--dds-domain", str(domain), "--recording", str(recording), "--agent", "frontier",
+         "--goal", "teddy bear", "--no-save", "--json", *extra],
+        cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=120)
+
+
+def test_live_dry_run_sends_no_motion(fake_go2):
+    domain, log = fake_go2
+    result = _live(domain)
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout.strip().splitlines()[-1])
+    assert summary["motion"] is False and summary["actions"] == ["turn_left"]
+    assert summary["stop_reason"] == "env_end"
+    moves = [json.loads(r["parameter"]) for r in _requests(log) if r["api_id"] == 1008]
+    assert all(m == {"x": 0.0, "y": 0.0, "z": 0.0} for m in moves)  # only the final stop
+
+
+def test_live_with_motion_turns_the_fake_robot_and_stops_at_the_end(fake_go2):
+    domain, log = fake_go2
+    result = _live(domain, "--allow-motion")
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout.strip().splitlines()[-1])
+    assert summary["motion"] is True and summary["action_outcomes"] == ["reached"]
+    requests = _requests(log)
+    assert any(r["api_id"] == 1008 and json.loads(r["parameter"])["z"] > 0 for r in requests)
+    assert requests[-1]["api_id"] == 1003  # the run ended with a StopMove
