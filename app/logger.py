@@ -272,7 +272,9 @@ class EpisodeLogger:
                                             colors=(0, 200, 0), draw_order=9.0))
 
     def log_outcome(self, outcome: dict) -> None:
-        """The episode result, as a static document `effinav inspect` reads back."""
+        """The episode result, as a static document `effinav inspect` reads back (without
+        the recording path, which the recording itself cannot know yet)."""
+        outcome = {k: v for k, v in outcome.items() if k != "recording"}
         self.rec.log("episode/outcome", rr.TextDocument(json.dumps(outcome, indent=2)),
                      static=True)
         if outcome.get("stop_reason") == "interrupted":

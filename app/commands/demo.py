@@ -14,7 +14,7 @@ from app.sinks import add_sink_args
 from effinav.config import resolve
 from effinav.settings import RunConfig
 
-DEMO_AGENT = "random"
+DEMO_AGENT = "effinav"
 
 
 def register(sub) -> None:
@@ -22,9 +22,9 @@ def register(sub) -> None:
         sub, "demo", "Run a demo episode in a generated house and record it.",
         "effinav demo --seed 1   (then: rerun recordings/<file>.rrd, or add --serve)",
     )
-    parser.add_argument("--seed", type=int, default=1, help="house and episode seed (default 1)")
+    parser.add_argument("--seed", type=int, default=3, help="house and episode seed (default 3)")
     parser.add_argument("--goal", default="bed", help="goal category (default bed)")
-    parser.add_argument("--max-steps", type=int, default=150, help="step limit (default 150)")
+    parser.add_argument("--max-steps", type=int, default=300, help="step limit (default 300)")
     add_sink_args(parser)
     add_config_args(parser)
     parser.set_defaults(handler=main)
@@ -35,11 +35,13 @@ def main(args) -> int:
     config.episode.max_steps = args.max_steps
     run_args = argparse.Namespace(**vars(args), env="sim", agent=DEMO_AGENT, rooms=None,
                                   houses=None, assets=None, house_index=0, episodes=None,
-                                  episode_id=None)
+                                  episode_id=None, goals=None, vlm="oracle", vlm_url=None,
+                                  vlm_model=None, vlm_timeout=None, detector="gt",
+                                  segmenter="depth")
     outcome = run_from_args(run_args, config, run_name="demo")
     result = "found" if outcome.success else "did not find"
-    print(f"demo: the {DEMO_AGENT} agent {result} the {outcome.goal} in {outcome.steps} steps "
-          f"(SPL {outcome.spl or 0:.2f}).")
+    print(f"demo: the {DEMO_AGENT} agent (VLM: the offline oracle stand-in) {result} the "
+          f"{outcome.goal} in {outcome.steps} steps (SPL {outcome.spl or 0:.2f}).")
     if outcome.recording:
         print(f"open it with: rerun {outcome.recording}   (or: effinav replay "
               f"{outcome.recording} --serve)")

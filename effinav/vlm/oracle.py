@@ -77,6 +77,11 @@ MIN_PIXEL_FRACTION = 0.0005
 """Fewest pixels of a category (as a share of the image) for it to count as visible."""
 RING_FRACTION = 0.04
 """Pixels "around" a region: within this share of the image width of it."""
+OUTSIDE_PENALTY = 8.0
+"""Subtracted for a region that looks outside through a window: a VLM sees sky and garden,
+not a way on. Only known with ``room_lookup`` (ground truth)."""
+OUTSIDE_SHARE = 0.3
+"""A region with fewer than this share of its projected points inside a room is outside."""
 ROOM_SAMPLES = 32
 """Projected points per region sent to ``room_lookup``."""
 LIKELY_PRIOR = 0.5
@@ -128,12 +133,14 @@ class _Evidence:
     room: str | None
     prior: float
     novelty: float
+    outside: bool = False
+    """The region shows the outside of the house (through a window): no way on."""
 
     @property
     def score(self) -> float:
         return (GOAL_WEIGHT * self.goal_visible + ROOM_WEIGHT * self.prior
                 + COMPANION_WEIGHT * min(len(self.companions), MAX_COMPANIONS)
-                + NOVELTY_WEIGHT * self.novelty)
+                + NOVELTY_WEIGHT * self.novelty - OUTSIDE_PENALTY * self.outside)
 
 
 class OracleVLM(VLM):
@@ -208,7 +215,7 @@ class OracleVLM(VLM):
                 f"{context.regions.ids})"
             )
         evidence = self._evidence(context, region, _map_depth(context.map))
-        good = evidence.goal_visible or evidence.novelty >= NEW_SHARE
+        good = (evidence.goal_visible or evidence.novelty >= NEW_SHARE) and not evidence.outside
         if erred:
             good = not good
         return _check_text(evidence, good, _display(context.goal)), "yes" if good else "no"
@@ -244,12 +251,13 @@ class OracleVLM(VLM):
         points = np.asarray(context.projected.get(region, ()), dtype=np.float64).reshape(-1, 2)
         lookup = context.room_lookup or self.room_lookup
         room = _room_of(points, lookup) if lookup else None
+        outside = lookup is not None and _inside_share(points, lookup) < OUTSIDE_SHARE
         if room is None:
             room = _room_from_objects(visible)
         prior = dict(likely_rooms(goal)).get(room, 0.0) if room else 0.0
         area = int(np.count_nonzero(context.regions.labels == region))
         return _Evidence(region, area, goal in visible, companions, room, prior,
-                         _novelty(points, context.map, depth))
+                         _novelty(points, context.map, depth), outside)
 
 
 def _around(regions: CandidateRegions, region: int) -> tuple[tuple[slice, slice], np.ndarray]:
@@ -283,6 +291,14 @@ def _room_of(points: np.ndarray, lookup: Callable[[float, float], str | None]) -
     rooms = [lookup(float(x), float(y)) for x, y in points[picks]]
     counts = Counter(room_type(r) for r in rooms if r)
     return counts.most_common(1)[0][0] if counts else None
+
+
+def _inside_share(points: np.ndarray, lookup: Callable[[float, float], str | None]) -> float:
+    """Share of (a sample of) the points that lie in some room."""
+    if len(points) == 0:
+        return 0.0
+    picks = np.linspace(0, len(points) - 1, min(len(points), ROOM_SAMPLES)).astype(int)
+    return float(np.mean([lookup(float(x), float(y)) is not None for x, y in points[picks]]))
 
 
 def _room_from_objects(visible: set[str]) -> str | None:
@@ -340,6 +356,9 @@ def _select_text(e: _Evidence, k: int, goal: str) -> str:
 
 
 def _check_text(e: _Evidence, good: bool, goal: str) -> str:
+    if not good and e.outside:
+        return ("No. The green area lies outside the walls of the house, beyond a window; "
+                f"the {goal} cannot be reached that way.")
     if not good:
         return ("No. The green area lies mostly inside space the robot has already explored, "
                 f"so going there would only revisit it instead of finding the {goal}.")
