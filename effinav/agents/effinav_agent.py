@@ -27,6 +27,7 @@ import numpy as np
 
 from effinav.agents.exploring import AgentConfig, ExplorationTarget, ExploringAgent
 from effinav.perception.candidates import (
+    Candidate,
     CandidateRegions,
     draw_numbered,
     find_candidates,
@@ -212,8 +213,6 @@ class EffiNavAgent(ExploringAgent):
 def subset(regions: CandidateRegions, ids: list[int]) -> CandidateRegions:
     """The regions ``ids``, renumbered 1..len(ids) in that order: what the VLM is shown after
     a rejection, so its options are always 1..K."""
-    from effinav.perception.candidates import Candidate
-
     labels = np.zeros_like(regions.labels)
     kept = []
     for number, region_id in enumerate(ids, start=1):
