@@ -27,3 +27,21 @@ def add_config_args(parser: argparse.ArgumentParser) -> None:
         metavar="SECTION.KEY=VALUE",
         help="override one setting, e.g. --set sim.hfov_deg=79 (repeatable)",
     )
+
+
+def add_run_output_args(parser: argparse.ArgumentParser) -> None:
+    """--max-steps and --json, shared by the commands that run one episode."""
+    parser.add_argument("--max-steps", type=int, default=None,
+                        help="step limit (default episode.max_steps = 500)")
+    parser.add_argument("--json", action="store_true", help="print a one-line JSON summary")
+
+
+def resolve_run_config(args: argparse.Namespace):
+    """The RunConfig from defaults, --config, --set and --max-steps, in that order."""
+    from effinav.config import resolve
+    from effinav.settings import RunConfig
+
+    config = resolve(RunConfig(), args.config, args.overrides)
+    if getattr(args, "max_steps", None) is not None:
+        config.episode.max_steps = args.max_steps
+    return config

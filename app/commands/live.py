@@ -14,12 +14,15 @@ import json
 import sys
 
 from app.agent_setup import add_agent_args, build_agent
-from app.commands.common import add_config_args, add_parser
+from app.commands.common import (
+    add_config_args,
+    add_parser,
+    add_run_output_args,
+    resolve_run_config,
+)
 from app.commands.run import run_recorded
 from app.real_setup import RealSetup, real_episode, real_goal
 from app.sinks import SinkOptions, add_sink_args
-from effinav.config import resolve
-from effinav.settings import RunConfig
 
 
 def register(sub) -> None:
@@ -45,9 +48,7 @@ def register(sub) -> None:
                         help="DDS domain id of the Go2 (default 0)")
     parser.add_argument("--camera-height", type=float, default=0.88,
                         help="camera height above the floor, metres (default 0.88)")
-    parser.add_argument("--max-steps", type=int, default=None,
-                        help="step limit (default episode.max_steps = 500)")
-    parser.add_argument("--json", action="store_true", help="print a one-line JSON summary")
+    add_run_output_args(parser)
     add_agent_args(parser, default="effinav")
     add_sink_args(parser)
     add_config_args(parser)
@@ -55,9 +56,7 @@ def register(sub) -> None:
 
 
 def main(args) -> int:
-    config = resolve(RunConfig(), args.config, args.overrides)
-    if args.max_steps is not None:
-        config.episode.max_steps = args.max_steps
+    config = resolve_run_config(args)
     if args.allow_motion and args.robot == "none":
         raise ValueError("--allow-motion needs --robot go2")
     agent = build_agent(args, config, has_ground_truth=False)

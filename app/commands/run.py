@@ -7,12 +7,17 @@ import sys
 
 from app.agent_setup import add_agent_args, build_agent
 from app.blueprint import episode_blueprint
-from app.commands.common import add_config_args, add_parser
+from app.commands.common import (
+    add_config_args,
+    add_parser,
+    add_run_output_args,
+    resolve_run_config,
+)
 from app.episode_setup import add_episode_args, build_episode
 from app.logger import EpisodeLogger
 from app.runner import run_episode
 from app.sinks import SinkOptions, add_sink_args, open_recording
-from effinav.config import resolve, to_dict
+from effinav.config import to_dict
 from effinav.settings import RunConfig
 
 
@@ -24,18 +29,14 @@ def register(sub) -> None:
     )
     add_episode_args(parser)
     add_agent_args(parser)
-    parser.add_argument("--max-steps", type=int, default=None,
-                        help="step limit (default episode.max_steps = 500)")
-    parser.add_argument("--json", action="store_true", help="print a one-line JSON summary")
+    add_run_output_args(parser)
     add_sink_args(parser)
     add_config_args(parser)
     parser.set_defaults(handler=main)
 
 
 def main(args) -> int:
-    config = resolve(RunConfig(), args.config, args.overrides)
-    if args.max_steps is not None:
-        config.episode.max_steps = args.max_steps
+    config = resolve_run_config(args)
     outcome = run_from_args(args, config, run_name=args.agent)
     if args.json:
         print(json.dumps(outcome.as_json()))
