@@ -7,6 +7,8 @@ the viewer shows for a real run and a simulated one is the same thing, step for 
 from __future__ import annotations
 
 import math
+import signal
+import threading
 import time
 from dataclasses import dataclass, field
 
@@ -74,6 +76,14 @@ def run_episode(
     """
     if max_steps <= 0:
         raise ValueError(f"max_steps must be positive, got {max_steps}")
+    with _CTRL_C:
+        return _run_episode(env, agent, episode, goal=goal, episode_id=episode_id,
+                            scene_id=scene_id, max_steps=max_steps, logger=logger,
+                            first_step=first_step, on_step=on_step, goals=goals)
+
+
+def _run_episode(env, agent, episode, *, goal, episode_id, scene_id, max_steps, logger,
+                 first_step, on_step, goals) -> EpisodeOutcome:
     goals = list(goals or getattr(episode, "goal_categories", None) or [goal])
     observation = env.reset(episode)
     agent.start_episode(goals)
@@ -113,6 +123,39 @@ def run_episode(
     return outcome
 
 
+class _CtrlC:
+    """Ctrl-C as a flag the step loop checks between steps, not an exception that may land
+    inside the Rerun SDK or the simulator mid-call: a recording interrupted mid-write can be
+    left unreadable. A second Ctrl-C raises at once, for a run that hangs. Only the main
+    thread can install signal handlers, and a process that ignores Ctrl-C (an evaluation
+    worker, whose parent decides) keeps ignoring it."""
+
+    def __init__(self) -> None:
+        self.pending = False
+        self._previous = None
+
+    def __enter__(self) -> _CtrlC:
+        self.pending = False
+        if (threading.current_thread() is threading.main_thread()
+                and signal.getsignal(signal.SIGINT) is not signal.SIG_IGN):
+            self._previous = signal.signal(signal.SIGINT, self._handle)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+            self._previous = None
+        self.pending = False
+
+    def _handle(self, signum, frame) -> None:
+        if self.pending:
+            raise KeyboardInterrupt
+        self.pending = True
+
+
+_CTRL_C = _CtrlC()
+
+
 @dataclass
 class _Totals:
     """Counters that run on across the subtasks of an episode."""
@@ -130,6 +173,8 @@ def _run_subtask(env, agent, observation, total: _Totals, max_steps: int, first_
     budget_end = total.steps + max_steps
     try:
         while total.steps < budget_end:
+            if _CTRL_C.pending:
+                raise KeyboardInterrupt
             t0 = time.perf_counter()
             action, trace = agent.act(observation)
             agent_ms = (time.perf_counter() - t0) * 1000.0
