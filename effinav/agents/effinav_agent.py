@@ -137,7 +137,7 @@ class EffiNavAgent(ExploringAgent):
             if cfg.use_global_check:
                 self._show_oracle(observation, regions, projected, layers, remaining, chosen)
                 check_image = render_check_image(
-                    layers, observation.pose, projected[chosen], self._frontier_xy(),
+                    layers, observation.pose, projected[chosen], self.frontier_points(),
                     size=cfg.check_image_size)
                 check = ask_yes_no(self.vlm, [check_image], self.goal,
                                    max_attempts=cfg.max_attempts)
@@ -188,13 +188,6 @@ class EffiNavAgent(ExploringAgent):
     def _record(self, trace: StepTrace, exchange) -> None:
         trace.exchanges.append(exchange)
         self.vlm_calls += 1 + (1 if getattr(exchange, "summary_prompt", None) else 0)
-
-    def _frontier_xy(self) -> np.ndarray | None:
-        if not self._frontiers:
-            return None
-        cells = np.array([f.representative for f in self._frontiers])
-        x, y = self.map.spec.to_world(cells[:, 0], cells[:, 1])
-        return np.stack([x, y], axis=1)
 
     def _show_oracle(self, observation, regions, projected, layers, offered,
                      checking=None) -> None:

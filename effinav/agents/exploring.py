@@ -150,7 +150,7 @@ class ExploringAgent(Agent):
         self._look_for_others(observation)
         action = self._decide(observation, free, trace)
         self.step_count += 1
-        self._fill_trace(trace, observation, free)
+        self._fill_trace(trace)
         trace.timings_ms["step"] = (time.perf_counter() - t0) * 1000.0
         return action, trace
 
@@ -305,14 +305,19 @@ class ExploringAgent(Agent):
                 if len(points):
                     self.memory.add(category, points, self.step_count)
 
+    def frontier_points(self) -> np.ndarray | None:
+        """World (x, y) of the last frontier clusters' representative cells, None if none."""
+        if not self._frontiers:
+            return None
+        cells = np.array([f.representative for f in self._frontiers])
+        x, y = self.map.spec.to_world(cells[:, 0], cells[:, 1])
+        return np.stack([x, y], axis=1)
+
     # -- trace ----------------------------------------------------------------------------
-    def _fill_trace(self, trace: StepTrace, observation: Observation, free: np.ndarray) -> None:
+    def _fill_trace(self, trace: StepTrace) -> None:
         m = self.map
         trace.map = MapLayers(m.spec, m.obstacle, m.free, m.explored)
-        if self._frontiers:
-            cells = np.array([f.representative for f in self._frontiers])
-            x, y = m.spec.to_world(cells[:, 0], cells[:, 1])
-            trace.frontiers = np.stack([x, y], axis=1)
+        trace.frontiers = self.frontier_points()
         nav = self.approacher if self.approacher.has_target else self.explorer
         if nav.path is not None:
             trace.path = nav.path.xy
