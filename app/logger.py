@@ -101,9 +101,13 @@ def to_map_pixels(spec: GridSpec, xy: np.ndarray) -> np.ndarray:
 class EpisodeLogger:
     """Logs one episode into a RecordingStream. ``close`` flushes it."""
 
-    def __init__(self, stream: rr.RecordingStream, category_names: list[str] | None = None):
+    def __init__(self, stream: rr.RecordingStream, category_names: list[str] | None = None,
+                 static: tuple[str, dict] | None = None):
+        """``static`` = (description, info) is logged with the first step's observation, so
+        the caller need not reset the env just to learn the camera intrinsics."""
         self.rec = stream
         self.category_names = category_names
+        self._pending_static = static
         self._last_mode: str | None = None
         self._last_reason: str | None = None
         self._path_length = 0.0
@@ -144,6 +148,10 @@ class EpisodeLogger:
     ) -> float:
         """Log one step; returns the milliseconds it took (for the step-time metric)."""
         t0 = time.perf_counter()
+        if self._pending_static is not None:
+            description, info = self._pending_static
+            self._pending_static = None
+            self.log_static(description, observation, info)
         rec = self.rec
         rec.set_time("step", sequence=step)
         rec.set_time("sim_time", duration=float(observation.timestamp))

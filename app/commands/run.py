@@ -72,15 +72,13 @@ def run_recorded(setup, agent, config: RunConfig, run_name: str, sinks: SinkOpti
                                 blueprint=episode_blueprint())
         from effinav.sim.categories import CATEGORIES
 
-        logger = EpisodeLogger(stream, category_names=list(CATEGORIES))
-        first = setup.env.reset(episode)
         describe = getattr(setup, "describe", None)
         description = (describe(run_name, config) if describe is not None
                        else _description(run_name, setup, config))
-        logger.log_static(description, first, {
-            "episode_id": episode.episode_id, "scene_id": episode.scene_id,
-            "goal": episode.object_category, "agent": run_name, "config": to_dict(config),
-        })
+        info = {"episode_id": episode.episode_id, "scene_id": episode.scene_id,
+                "goal": episode.object_category, "agent": run_name, "config": to_dict(config)}
+        logger = EpisodeLogger(stream, category_names=list(CATEGORIES),
+                               static=(description, info))
     try:
         outcome = run_episode(
             setup.env, agent, episode, goal=episode.object_category,
