@@ -9,12 +9,23 @@ from __future__ import annotations
 import numpy as np
 
 
+def distance_to_edges(points, polygon) -> np.ndarray:
+    """Euclidean distance from each point (N x 2) to the nearest edge of a polygon (M x 2),
+    inside or out: how far a point is from the polygon's boundary (a wall, for a room)."""
+    return _edge_distance_and_inside(points, polygon)[0]
+
+
 def distance_to_polygon(points, polygon) -> np.ndarray:
     """Euclidean distance from each point (N x 2) to a simple polygon (M x 2), 0 inside.
 
     The polygon is the closed ring through its vertices in order (either orientation). A
     single point (shape (2,)) gives a 0-d array.
     """
+    dist, inside = _edge_distance_and_inside(points, polygon)
+    return np.where(inside, 0.0, dist)
+
+
+def _edge_distance_and_inside(points, polygon) -> tuple[np.ndarray, np.ndarray]:
     pts = np.asarray(points, dtype=np.float64)
     poly = np.asarray(polygon, dtype=np.float64)
     if poly.ndim != 2 or poly.shape[1] != 2 or len(poly) == 0:
@@ -34,5 +45,5 @@ def distance_to_polygon(points, polygon) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
         x_cross = a[..., 0] + (p[..., 1] - ay) * ab[..., 0] / (by - ay)
     inside = (straddles & (p[..., 0] < x_cross)).sum(axis=1) % 2 == 1
-    dist[inside] = 0.0
-    return dist.reshape(pts.shape[:-1])
+    shape = pts.shape[:-1]
+    return dist.reshape(shape), inside.reshape(shape)

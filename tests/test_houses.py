@@ -276,6 +276,38 @@ def test_all_train_houses_load_and_match_their_json(procthor):
         assert {o.category for o in house.objects} - {cat.GENERIC_CATEGORY}
 
 
+def test_wall_mounted_objects_hang_in_front_of_the_wall_and_can_be_seen(procthor):
+    """ProcTHOR hangs paintings on zero-thickness wall planes; inside our 0.1 m walls they
+    would be invisible. Every painting must stand clear of every wall, on the room side, and
+    a camera in front of one must see it."""
+    from effinav.envs.sim_env import SimEnv
+    from effinav.polygon import distance_to_edges
+    from effinav.sim.config import SimConfig
+    from effinav.sim.procthor import WALL_THICKNESS
+    from effinav.types import Pose
+
+    houses, sizes, types = procthor
+    paintings = 0
+    for i, data in enumerate(houses):
+        house = house_from_procthor(data, sizes, f"train-{i}", types)
+        for obj in house.objects_of("painting"):
+            paintings += 1
+            centre = np.asarray(obj.box.center[:2])
+            clear = WALL_THICKNESS / 2 + min(obj.box.size[:2]) / 2
+            assert min(float(distance_to_edges(centre, r.polygon)) for r in house.rooms) \
+                >= clear - 1e-9, f"train-{i} painting {obj.instance_id}"
+            assert any(distance_to_polygon(centre, r.polygon) == 0 for r in house.rooms)
+    assert paintings == 174
+    house = house_from_procthor(houses[10], sizes, "train-10", types)
+    painting = house.objects_of("painting")[0]
+    yaw = painting.box.yaw
+    front = np.array([-math.sin(yaw), math.cos(yaw)])
+    eye = np.asarray(painting.box.center[:2]) + 1.5 * front
+    env = SimEnv(house, SimConfig(width=160, height=120))
+    obs = env.reset_to(Pose(float(eye[0]), float(eye[1]), math.atan2(-front[1], -front[0])))
+    assert np.count_nonzero(obs.semantic == cat.category_index("painting")) > 200
+
+
 def test_procthor_rooms_are_reachable_through_their_doors(procthor):
     houses, sizes, types = procthor
     for i, data in enumerate(houses):

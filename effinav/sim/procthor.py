@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from effinav.polygon import distance_to_polygon
+from effinav.polygon import distance_to_edges, distance_to_polygon
 from effinav.sim import categories as cat
 from effinav.sim.house import Box, House, HouseObject, Room, Wall
 from effinav.sim.walls import Opening, wall_pieces
@@ -283,7 +283,8 @@ def _house_object(
     rotation = obj.get("rotation", {"y": 0.0})
     yaw = -math.radians(_number(rotation, "y", f"{where}: rotation"))
     sx, sy, sz = size
-    box = Box((x, y, height), (sx, sz, sy), math.atan2(math.sin(yaw), math.cos(yaw)))
+    box = _off_the_wall(Box((x, y, height), (sx, sz, sy), math.atan2(math.sin(yaw), math.cos(yaw))),
+                        polygons)
     source_type = str(obj.get("objectType") or asset_types.get(obj["assetId"], ""))
     category = cat.PROCTHOR_OBJECT_TYPES.get(source_type, cat.GENERIC_CATEGORY)
     room_id = next(
@@ -291,6 +292,32 @@ def _house_object(
         -1,
     )
     return HouseObject(instance_id, category, box, room_id, source_type)
+
+
+def _off_the_wall(box: Box, polygons: Mapping) -> Box:
+    """A wall-mounted object (a painting, a mirror) hangs on ProcTHOR's wall plane, which has no
+    thickness; our walls are WALL_THICKNESS thick and would swallow it whole, so no camera
+    could ever see it. Move such a thin object along its thin axis until its back touches the
+    wall's face. Its front is its local +y (+z in ProcTHOR): on all 174 paintings of
+    houses-train that side is inside the house. Thicker objects, and thin ones standing clear
+    of every wall, are left where they are."""
+    sx, sy, _ = box.size
+    thin = min(sx, sy)
+    clear = WALL_THICKNESS / 2.0 + thin / 2.0
+    centre = np.asarray(box.center[:2], dtype=np.float64)
+    if thin > WALL_THICKNESS or not polygons:
+        return box
+    if min(float(distance_to_edges(centre, poly)) for poly in polygons.values()) >= clear:
+        return box
+    yaw = box.yaw if sy <= sx else box.yaw - math.pi / 2.0
+    front = np.array([-math.sin(yaw), math.cos(yaw)])
+    for normal in (front, -front):
+        moved = centre + normal * (clear + 0.005)
+        if any(float(distance_to_polygon(moved, poly)) == 0 for poly in polygons.values()) \
+                and min(float(distance_to_edges(moved, poly))
+                        for poly in polygons.values()) >= clear:
+            return Box((float(moved[0]), float(moved[1]), box.center[2]), box.size, box.yaw)
+    return box
 
 
 def _agent_start(data: Mapping, where: str) -> tuple[float, float, float] | None:
