@@ -389,3 +389,22 @@ def test_real_procthor_episodes(shared_data, tmp_path):
         validate_episode(episode, nav, CATEGORIES)
     with pytest.raises(ValueError, match=r"no house at indices \[99\]"):
         make_episodes_for_procthor(houses, assets, 1, seed=0, indices=[99])
+
+
+def test_goals_no_camera_can_see_are_left_out():
+    """A pillow inside the bounding box of a bed (as ProcTHOR's box model puts it) cannot be
+    seen from anywhere: no episode may ask for it, unless the check is switched off."""
+    from tests.sim_fixtures import box_room
+
+    bed = HouseObject(1, "bed", Box((3.0, 1.5, 0.45), (2.0, 1.6, 0.9)), room_id=0)
+    pillow = HouseObject(2, "pillow", Box((3.0, 1.5, 0.6), (0.5, 0.3, 0.12)), room_id=0)
+    lamp = HouseObject(3, "floor lamp", Box((0.5, 2.5, 0.8), (0.3, 0.3, 1.6)), room_id=0)
+    house = box_room(6.0, 3.0, [bed, pillow, lamp])
+    band = (0.0, 30.0)
+    assert make_episodes([("box", house)], 2, 0, categories=["pillow"], geodesic_band=band) == []
+    hidden = make_episodes([("box", house)], 2, 0, categories=["pillow"], geodesic_band=band,
+                           require_visible=False)
+    assert len(hidden) == 2
+    seen = make_episodes([("box", house)], 2, 0, categories=["bed", "floor lamp"],
+                         geodesic_band=band)
+    assert len(seen) == 2 and {e.object_category for e in seen} <= {"bed", "floor lamp"}

@@ -11,6 +11,11 @@ the instance stands in*: the success rule is Euclidean, so without this an objec
 behind a wall would still make episodes, won by stopping on the other side of the wall. Once
 usable, every instance's whole success region counts, for L* as for success.
 
+An instance must also be *visible*: rendered from a few cells of its success region, facing
+it, some frame must show enough of it for a detector (``VISIBLE_PIXELS``). Box-model houses can
+hide an object completely (ProcTHOR pillows inside a bed's bounding box); an episode asking for
+one could only be won by luck. Hidden instances are left out of the goals.
+
 ``info`` holds Habitat's ``euclidean_distance`` (here: straight-line distance from the start to
 the nearest goal footprint) and ``closest_goal_object_id`` (the instance nearest by geodesic).
 """
@@ -66,13 +71,15 @@ def make_episodes(
     resolution: float = 0.05,
     body_radius: float = 0.18,
     view_points_per_goal: int = 4,
+    require_visible: bool = True,
 ) -> list[ObjectNavEpisode]:
     """Up to ``per_house`` episodes for each ``(scene_id, house)``, ids ``"0", "1", ...``.
 
     ``categories`` limits the goal categories (default: every category in the house but the
     generic ``"object"``); a house with no usable category gives no episodes. The category of
     each episode is drawn uniformly among the usable ones, then the start uniformly among its
-    cells in the band.
+    cells in the band. ``require_visible`` drops goal instances no camera can see (see the
+    module docstring).
     """
     categories = _goal_categories(categories)
     low, high = geodesic_band
@@ -87,10 +94,11 @@ def make_episodes(
         reachable = largest_component(navgrid.free)
         present = house.categories() - {GENERIC_CATEGORY}
         wanted = sorted(present if categories is None else set(categories))
+        visible = VisibilityCheck(house) if require_visible else None
         targets = [
             t for c in wanted
             if (t := _target(navgrid, reachable, house, c, geodesic_band, success_distance,
-                             view_points_per_goal, rng)) is not None
+                             view_points_per_goal, rng, visible)) is not None
         ]
         for _ in range(per_house if targets else 0):
             target = targets[int(rng.integers(len(targets)))]
@@ -190,13 +198,20 @@ def _goal_categories(categories: Sequence[str] | None) -> list[str] | None:
 def _target(
     navgrid: NavGrid, reachable: np.ndarray, house: House, category: str,
     band: tuple[float, float], success_distance: float, view_points_per_goal: int,
-    rng: np.random.Generator,
+    rng: np.random.Generator, visible: VisibilityCheck | None = None,
 ) -> _Target | None:
     objects = house.objects_of(category)
     cells = [
         goal_cells(navgrid, [o.box.footprint()], success_distance) & reachable for o in objects
     ]
     in_room = [c & _room_cells(navgrid, house, o) for o, c in zip(objects, cells, strict=True)]
+    if visible is not None:
+        seen = [visible(navgrid, o, r if r.any() else c)
+                for o, c, r in zip(objects, cells, in_room, strict=True)]
+        objects, cells, in_room = (
+            [x for x, keep in zip(items, seen, strict=True) if keep]
+            for items in (objects, cells, in_room)
+        )
     if not any(c.any() for c in in_room):
         return None
     distance, nearest = nearest_goal_cell_map(
@@ -217,6 +232,51 @@ def _target(
         for o, c, r in zip(objects, cells, in_room, strict=True)
     ]
     return _Target(category, objects, goals, cells, starts, distance, nearest)
+
+
+VISIBLE_PIXELS = 200
+"""Pixels of a 640 x 480 frame an instance must fill to count as visible: the ground-truth
+detector's ``min_pixels``, so a visible goal is one it can report."""
+VISIBILITY_VIEWS = 8
+"""Cells of the success region rendered from when checking that an instance is visible."""
+VISIBILITY_WIDTH = 160
+"""Width of the visibility renders (pixels; VISIBLE_PIXELS scales with the area)."""
+
+
+class VisibilityCheck:
+    """``check(navgrid, obj, cells)``: whether ``obj`` shows in some frame rendered from a few
+    of ``cells`` (its reachable success region), facing it. The scene is built on first use,
+    so houses whose categories are all unusable for other reasons cost nothing."""
+
+    def __init__(self, house: House) -> None:
+        self.house = house
+        self._renderer = None
+
+    def __call__(self, navgrid: NavGrid, obj: HouseObject, cells: np.ndarray) -> bool:
+        from effinav.sim.config import SimConfig
+
+        flat = np.flatnonzero(cells)
+        if flat.size == 0:
+            return False
+        if self._renderer is None:
+            from effinav.sim.render import Renderer
+            from effinav.sim.scene import build_scene
+
+            width = VISIBILITY_WIDTH
+            config = SimConfig(width=width, height=width * 3 // 4)
+            self._renderer = Renderer(build_scene(self.house), config)
+        config = self._renderer.config
+        least = VISIBLE_PIXELS * (config.width * config.height) / (640 * 480)
+        picks = flat[np.linspace(0, flat.size - 1, min(VISIBILITY_VIEWS, flat.size)).astype(int)]
+        rows, cols = np.unravel_index(picks, cells.shape)
+        xs, ys = navgrid.spec.to_world(rows, cols)
+        cx, cy = obj.box.center[0], obj.box.center[1]
+        for x, y in zip(xs, ys, strict=True):
+            pose = Pose(float(x), float(y), math.atan2(cy - y, cx - x))
+            frame = self._renderer.render(pose)
+            if np.count_nonzero(frame.instance == obj.instance_id) >= least:
+                return True
+        return False
 
 
 def _room_cells(navgrid: NavGrid, house: House, obj: HouseObject) -> np.ndarray:
