@@ -11,6 +11,7 @@ from sim_fixtures import enclosing_walls, rect
 from effinav.envs.sim_env import SimEnv
 from effinav.grid import GridSpec
 from effinav.mapping.topdown import TopDownMap
+from effinav.perception.candidate_views import renumber
 from effinav.perception.candidates import draw_numbered, find_candidates, project_regions
 from effinav.perception.check_image import render_check_image
 from effinav.sim.categories import category_index
@@ -175,3 +176,26 @@ def test_make_vlm_builds_the_labelled_stand_in():
     with pytest.raises(ValueError, match=r"\[0, 1\]"):
         make_vlm("oracle:2")
 
+
+
+def test_a_goal_in_another_view_wins_and_numbers_run_across_views(scene):
+    """A look-around question: the first view shows nothing useful for the bed, the second
+    view (behind the robot, say) shows it; the answer is the second view's region, by the
+    number the images show."""
+    context, image, _ = scene
+    nothing = dataclasses.replace(
+        context.observation, semantic=np.full_like(context.observation.semantic, -1))
+    shifted = renumber(context.regions, context.regions.ids, first=3)
+    projected = {**context.projected, 3: context.projected[1], 4: context.projected[2]}
+    both = dataclasses.replace(context, observation=nothing, projected=projected,
+                               more_views=[(context.observation, shifted)])
+    assert both.options == [1, 2, 3, 4]
+    exchange = ask_ego(OracleVLM(), both, image, num_options=4)
+    assert exchange.parsed == 3  # the bed's region in the second view
+    skip = ask_ego(OracleVLM(), dataclasses.replace(both, offered=[2, 3]), image, 2)
+    assert skip.parsed == 2
+    oracle = OracleVLM()
+    oracle.observe(dataclasses.replace(both, checking=3))
+    assert ask_yes_no(oracle, [image], "bed").parsed is True
+    oracle.observe(dataclasses.replace(both, checking=9))
+    assert "checking" in ask_yes_no(oracle, [image], "bed").error

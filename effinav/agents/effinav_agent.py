@@ -26,14 +26,8 @@ import cv2
 import numpy as np
 
 from effinav.agents.exploring import AgentConfig, ExplorationTarget, ExploringAgent
-from effinav.perception.candidates import (
-    Candidate,
-    CandidateRegions,
-    draw_numbered,
-    find_candidates,
-    project_regions,
-    prune_explored,
-)
+from effinav.perception.candidate_views import DIRECTIONS, numbered_images, view_candidates
+from effinav.perception.candidates import prune_explored
 from effinav.perception.check_image import render_check_image
 from effinav.planning.astar import distance_map
 from effinav.planning.freespace import snap_to_free
@@ -47,7 +41,8 @@ class EffiNavConfig:
     depth_threshold: float = 5.0
     """Pixels farther than this (metres), or with no return, form candidate regions."""
     fallback_thresholds: tuple[float, ...] = (3.5, 2.5)
-    """When no region lies beyond ``depth_threshold``, try these nearer thresholds in turn.
+    """When a view has no region to offer beyond ``depth_threshold``, try these nearer
+    thresholds in turn.
     The paper's 5 m suits Habitat's large scans; in rooms smaller than that, a doorway 3 m
     away is still the way on, and without it every decision would be a frontier fallback.
     Empty means the paper's fixed threshold."""
@@ -66,6 +61,12 @@ class EffiNavConfig:
     """Module c: how many one-cell dilations of an unreachable destination mask to try."""
     check_image_size: int = 512
     """Longest side of the top-down check image, pixels."""
+    look_around_spacing: float = 2.0
+    """Spin 360 degrees before an exploration decision made at least this many metres from
+    every earlier spin (0: spin only at the start, as the paper does)."""
+    use_look_around_views: bool = True
+    """Right after a spin, offer module a the regions of four views (ahead, left, behind,
+    right) instead of the current image only."""
 
 
 class EffiNavAgent(ExploringAgent):
@@ -95,37 +96,50 @@ class EffiNavAgent(ExploringAgent):
             fallback.reason = f"fallback: {fallback.reason}"
         return fallback
 
+    def look_around_first(self, observation: Observation) -> bool:
+        """Spin before deciding where no spin has been made within ``look_around_spacing``:
+        the decision then sees every direction (module a over four views), and the detector
+        gets a full look at the new place."""
+        spacing = self.effinav.look_around_spacing
+        if spacing <= 0:
+            return False
+        here = np.asarray(observation.pose.xy, dtype=float)
+        return all(np.hypot(*(here - spot)) >= spacing for spot in self.spin_spots)
+
     def _decide_region(self, observation: Observation, free: np.ndarray,
                        trace: StepTrace) -> ExplorationTarget | None:
         cfg = self.effinav
-        for threshold in (cfg.depth_threshold, *cfg.fallback_thresholds):
-            regions = find_candidates(observation.depth, threshold,
-                                      min_area_fraction=cfg.min_region_fraction)
-            if len(regions):
-                break
-        trace.candidates = regions.labels
-        if not len(regions):
+        spec = self.map.spec
+        frames = self.panorama(observation) if cfg.use_look_around_views else [observation]
+        views, projected, offered, dropped = [], {}, [], {}
+        for frame, direction in zip(frames, DIRECTIONS):
+            view, view_projected, view_offered, view_dropped = self._view_candidates(
+                frame, direction, len(projected) + 1)
+            views.append(view)
+            projected.update(view_projected)
+            offered += view_offered
+            dropped.update(view_dropped)
+        ahead = views[0].regions
+        trace.candidates = ahead.labels
+        trace.pruned_ids = sorted(i for i in dropped if i in ahead.ids)
+        trace.candidate_ids = [i for i in offered if i in ahead.ids]
+        trace.candidate_centres = [c.centre for c in ahead.regions if c.id in offered]
+        if not projected:
             trace.reason = "no far region in view"
             return None
-        spec = self.map.spec
-        projected = project_regions(regions, observation, spec, threshold)
-        offered = [i for i in regions.ids if len(projected[i])]
-        if cfg.use_pruning:
-            kept, dropped = prune_explored(projected, self.map.explored, spec, cfg.prune_margin)
-            trace.pruned_ids = sorted(dropped)
-            offered = [i for i in offered if i in kept]
-        trace.candidate_ids = list(offered)
-        trace.candidate_centres = [regions.regions[i - 1].centre for i in offered]
         if not offered:
             trace.reason = "every candidate region lies inside the explored area"
             return None
         layers = MapLayers(spec, self.map.obstacle, self.map.free, self.map.explored)
         remaining = list(offered)
+        where = f" over {len(views)} views" if len(views) > 1 else ""
         while remaining:
-            shown = subset(regions, remaining)
-            self._show_oracle(observation, regions, projected, layers, remaining)
-            ego = ask_choice(self.vlm, [draw_numbered(observation.rgb, shown)], self.goal,
-                             len(remaining), max_attempts=cfg.max_attempts)
+            images = numbered_images(views, remaining)
+            self._show_oracle(views, projected, layers, remaining)
+            ego = ask_choice(self.vlm, images, self.goal, len(remaining),
+                             max_attempts=cfg.max_attempts,
+                             prompt_name="ego_select" if len(views) == 1 else "ego_select_views",
+                             num_views=len(images))
             self._record(trace, ego)
             if ego.parsed is None:
                 trace.event("vlm_error" if ego.error else "unparseable_answer",
@@ -135,7 +149,7 @@ class EffiNavAgent(ExploringAgent):
             chosen = remaining[int(ego.parsed) - 1]
             ego.candidate = chosen
             if cfg.use_global_check:
-                self._show_oracle(observation, regions, projected, layers, remaining, chosen)
+                self._show_oracle(views, projected, layers, remaining, chosen)
                 check_image = render_check_image(
                     layers, observation.pose, projected[chosen], self.frontier_points(),
                     size=cfg.check_image_size)
@@ -154,11 +168,31 @@ class EffiNavAgent(ExploringAgent):
                 trace.event("no_path", f"region {chosen} has no reachable cell; dropping it")
                 remaining.remove(chosen)
                 continue
+            trace.destination_cells = projected[chosen]
             return ExplorationTarget(destination[None, :], self.config.frontier_reach,
                                      f"region {chosen}",
-                                     f"VLM chose region {chosen} of {offered}")
+                                     f"VLM chose region {chosen} of {offered}{where}")
         trace.event("all_rejected", f"every candidate ({offered}) was rejected")
         return None
+
+    def _view_candidates(self, frame: Observation, direction: str, first: int):
+        """One view's regions numbered from ``first``, their projections, the ids offered
+        and the ids pruned. Each view tries ``depth_threshold`` then the nearer
+        ``fallback_thresholds`` until it has a region to offer: beside a view down a long
+        hall, a doorway 3 m away in another direction is still a way on."""
+        cfg = self.effinav
+        for threshold in (cfg.depth_threshold, *cfg.fallback_thresholds):
+            view, projected = view_candidates(frame, direction, threshold, self.map.spec,
+                                              cfg.min_region_fraction, first)
+            offered = [i for i in view.regions.ids if len(projected[i])]
+            dropped = {}
+            if cfg.use_pruning:
+                kept, dropped = prune_explored(projected, self.map.explored, self.map.spec,
+                                               cfg.prune_margin)
+                offered = [i for i in offered if i in kept]
+            if offered:
+                break
+        return view, projected, offered, dropped
 
     def destination(self, points_xy: np.ndarray, free: np.ndarray,
                     observation: Observation) -> np.ndarray | None:
@@ -189,8 +223,7 @@ class EffiNavAgent(ExploringAgent):
         trace.exchanges.append(exchange)
         self.vlm_calls += 1 + (1 if getattr(exchange, "summary_prompt", None) else 0)
 
-    def _show_oracle(self, observation, regions, projected, layers, offered,
-                     checking=None) -> None:
+    def _show_oracle(self, views, projected, layers, offered, checking=None) -> None:
         """The offline stand-in VLM reads ground truth through a side channel (never the
         goal's position) before each question; real VLMs have no ``observe`` and see only
         the images."""
@@ -199,17 +232,7 @@ class EffiNavAgent(ExploringAgent):
             return
         from effinav.vlm.oracle import OracleContext
 
-        observe(OracleContext(self.goal, observation, regions, projected, map=layers,
-                              offered=list(offered), checking=checking))
-
-
-def subset(regions: CandidateRegions, ids: list[int]) -> CandidateRegions:
-    """The regions ``ids``, renumbered 1..len(ids) in that order: what the VLM is shown after
-    a rejection, so its options are always 1..K."""
-    labels = np.zeros_like(regions.labels)
-    kept = []
-    for number, region_id in enumerate(ids, start=1):
-        labels[regions.labels == region_id] = number
-        old = regions.regions[region_id - 1]
-        kept.append(Candidate(number, old.area, old.centre, old.box))
-    return CandidateRegions(labels, kept)
+        first, *more = views
+        observe(OracleContext(self.goal, first.observation, first.regions, projected,
+                              map=layers, offered=list(offered), checking=checking,
+                              more_views=[(v.observation, v.regions) for v in more]))

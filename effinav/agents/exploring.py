@@ -107,6 +107,8 @@ class ExploringAgent(Agent):
         self.remember = list(dict.fromkeys(goals))
         self.step_count = 0
         self._last_memory_look = -10**9
+        self.spin_spots: list[np.ndarray] = []
+        """World (x, y) of every spin of the episode so far."""
 
     def reset(self, goal: str) -> None:
         """A new subtask: keep the map and the memory, drop the targets. The first subtask of
@@ -119,7 +121,7 @@ class ExploringAgent(Agent):
         radius = cfg.body_radius + cfg.clearance
         self.explorer = Navigator(radius, follower, cfg.replan_every)
         self.approacher = Navigator(radius, follower, cfg.replan_every)
-        self.spins_left = cfg.spin_turns if self.map is None else 0
+        self.start_spin(cfg.spin_turns if self.map is None else 0)
         self.goal_xy: np.ndarray | None = None
         self.from_memory = False
         self._frontiers: list = []
@@ -164,11 +166,43 @@ class ExploringAgent(Agent):
         arc = np.stack([pose.x + reach * np.cos(angles), pose.y + reach * np.sin(angles)], 1)
         self.map.mark_obstacles_xy(np.repeat(arc, BUMP_WEIGHT, axis=0))
 
+    def start_spin(self, turns: int, why: str = "initial spin") -> None:
+        """Turn left ``turns`` times before anything else, keeping each frame seen on the way
+        (``spin_frames``): the views a decision right after the spin may look at."""
+        self.spins_left = turns
+        self._spin_why = why
+        self.spin_frames: list[Observation] = []
+        self._spin_end_step = -1
+
+    def panorama(self, observation: Observation) -> list[Observation]:
+        """The frames looking ahead, left, behind and right, when a full spin ended just
+        before this step (the robot has not moved since); otherwise just ``observation``."""
+        frames = self.spin_frames
+        quarter = round(90.0 / self.config.turn_deg)
+        if (self.step_count != self._spin_end_step or quarter < 1
+                or len(frames) < 3 * quarter + 1
+                or len(frames) * self.config.turn_deg < 360.0 - 1e-6):
+            return [observation]
+        return [observation] + [frames[k * quarter] for k in (1, 2, 3)]
+
+    def look_around_first(self, observation: Observation) -> bool:
+        """Whether to spin before the next exploration decision. The base agent spins only
+        at the start of an episode."""
+        return False
+
+    def _spin(self, observation: Observation, trace: StepTrace) -> Action:
+        if not self.spin_frames:
+            self.spin_spots.append(np.array(observation.pose.xy, dtype=float))
+        self.spin_frames.append(observation)
+        self.spins_left -= 1
+        if self.spins_left == 0:
+            self._spin_end_step = self.step_count + 1
+        trace.mode, trace.reason = "spin", f"{self._spin_why}, {self.spins_left} turns left"
+        return Action.TURN_LEFT
+
     def _decide(self, observation: Observation, free: np.ndarray, trace: StepTrace) -> Action:
         if self.spins_left > 0:
-            self.spins_left -= 1
-            trace.mode, trace.reason = "spin", f"initial spin, {self.spins_left} turns left"
-            return Action.TURN_LEFT
+            return self._spin(observation, trace)
         if self.goal_xy is not None:
             status = self.approacher.step(self.map, free, observation.pose,
                                           observation.collided, trace)
@@ -190,6 +224,10 @@ class ExploringAgent(Agent):
         keep = nav.has_target and self._steps_on_target < self.config.redecide_every
         for _attempt in range(2):
             if not keep:
+                if self.look_around_first(observation):
+                    nav.clear()
+                    self.start_spin(self.config.spin_turns, "looking around before deciding")
+                    return self._spin(observation, trace)
                 target = self.choose_exploration(observation, free, trace)
                 self._steps_on_target = 0
                 if target is None:
@@ -283,7 +321,7 @@ class ExploringAgent(Agent):
         if known is None:
             return
         self.from_memory = True
-        self.spins_left = 0
+        self.start_spin(0)
         self.goal_xy = known.points.copy()
         self.approacher.set_target(self.goal_xy, self.config.reach_distance, self.goal)
         centre = known.centre

@@ -44,7 +44,7 @@ from __future__ import annotations
 import re
 from collections import Counter
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
@@ -115,11 +115,30 @@ class OracleContext:
     """Ground truth: the room type at a world (x, y), None outside every room. Only a
     simulator knows it (for SimEnv: ``room_at(env.house, x, y)``'s ``room_type``); without it
     the room a region leads into is guessed from the objects around it."""
+    more_views: list[tuple[Observation, CandidateRegions]] = field(default_factory=list)
+    """Further views the same question shows (a look-around: left, behind, right), each
+    with its regions; region ids are unique across all views (``projected`` holds them all)."""
+
+    @property
+    def views(self) -> list[tuple[Observation, CandidateRegions]]:
+        return [(self.observation, self.regions), *self.more_views]
+
+    @property
+    def all_ids(self) -> list[int]:
+        return [i for _, regions in self.views for i in regions.ids]
 
     @property
     def options(self) -> list[int]:
         """The region ids shown as 1..K."""
-        return list(self.regions.ids if self.offered is None else self.offered)
+        return self.all_ids if self.offered is None else list(self.offered)
+
+    def view_of(self, region: int) -> tuple[Observation, CandidateRegions]:
+        """The view that holds region ``region``."""
+        for observation, regions in self.views:
+            if region in regions.ids:
+                return observation, regions
+        raise VLMError(f"the oracle stand-in was asked about region {region}, which no view "
+                       f"of the context holds (ids {self.all_ids})")
 
 
 @dataclass
@@ -208,11 +227,11 @@ class OracleVLM(VLM):
     def _check(self, context: OracleContext, erred: bool) -> tuple[str, str]:
         """Module b: yes unless the painted region mostly revisits explored space."""
         region = context.checking
-        if region is None or region not in context.regions.ids:
+        if region is None or region not in context.all_ids:
             raise VLMError(
                 "the oracle stand-in was asked the global check, but OracleContext.checking "
                 f"is {region!r}; set it to the id of the region painted green (one of "
-                f"{context.regions.ids})"
+                f"{context.all_ids})"
             )
         evidence = self._evidence(context, region, _map_depth(context.map))
         good = (evidence.goal_visible or evidence.novelty >= NEW_SHARE) and not evidence.outside
@@ -232,21 +251,22 @@ class OracleVLM(VLM):
         if context is None:
             raise VLMError("the oracle stand-in needs observe(OracleContext(...)) before each "
                            "question with images; it cannot judge from pixels")
-        semantic = context.observation.semantic
-        if semantic is None:
-            raise VLMError("the oracle stand-in needs the simulator's semantic ground truth; "
-                           "this observation has none (use a real VLM on real data)")
-        if semantic.shape != context.regions.labels.shape:
-            raise VLMError(f"the candidate labels {context.regions.labels.shape} do not match "
-                           f"the semantic image {semantic.shape}")
+        for observation, regions in context.views:
+            semantic = observation.semantic
+            if semantic is None:
+                raise VLMError("the oracle stand-in needs the simulator's semantic ground "
+                               "truth; this observation has none (use a real VLM on real data)")
+            if semantic.shape != regions.labels.shape:
+                raise VLMError(f"the candidate labels {regions.labels.shape} do not match "
+                               f"the semantic image {semantic.shape}")
         return context
 
     # -- evidence -------------------------------------------------------------------------
     def _evidence(self, context: OracleContext, region: int,
                   depth: np.ndarray | None) -> _Evidence:
         goal = canonical_category(context.goal)
-        semantic = context.observation.semantic
-        visible = _visible_categories(semantic, _around(context.regions, region))
+        observation, regions = context.view_of(region)
+        visible = _visible_categories(observation.semantic, _around(regions, region))
         companions = [c for c in co_occurring(goal) if c in visible]
         points = np.asarray(context.projected.get(region, ()), dtype=np.float64).reshape(-1, 2)
         lookup = context.room_lookup or self.room_lookup
@@ -255,7 +275,7 @@ class OracleVLM(VLM):
         if room is None:
             room = _room_from_objects(visible)
         prior = dict(likely_rooms(goal)).get(room, 0.0) if room else 0.0
-        area = int(np.count_nonzero(context.regions.labels == region))
+        area = int(np.count_nonzero(regions.labels == region))
         return _Evidence(region, area, goal in visible, companions, room, prior,
                          _novelty(points, context.map, depth), outside)
 
