@@ -199,3 +199,17 @@ def test_a_goal_in_another_view_wins_and_numbers_run_across_views(scene):
     assert ask_yes_no(oracle, [image], "bed").parsed is True
     oracle.observe(dataclasses.replace(both, checking=9))
     assert "checking" in ask_yes_no(oracle, [image], "bed").error
+
+
+def test_the_room_the_robot_has_looked_around_counts_less():
+    """Pillows: bedroom 0.8, living room 0.5. Standing in the bedroom (and having looked
+    around it), the way into the living room wins; standing in the living room, the bedroom."""
+    def lookup(x: float, y: float) -> str:
+        return "living room" if x < 0 else "bedroom"
+
+    image = np.zeros((40, 80, 3), np.uint8)
+    in_bedroom = synthetic_context("pillow", room_lookup=lookup)
+    assert ask_ego(OracleVLM(), in_bedroom, image).parsed == 1
+    obs = dataclasses.replace(in_bedroom.observation, pose=Pose(-0.5, 0.0, 0.0))
+    in_living_room = dataclasses.replace(in_bedroom, observation=obs)
+    assert ask_ego(OracleVLM(), in_living_room, image).parsed == 2

@@ -33,7 +33,9 @@ How it decides
     the prior P(goal | room type) of the room it leads into (ground truth from ``room_lookup``
     when the simulator gives one, else guessed from the objects visible around it), objects
     that usually stand near the goal, and the share of its projection outside explored space.
-    The best score wins, ties going to the larger region. *Global check* says yes unless the
+    The room and object hints count less for a region leading into the kind of room the robot
+    stands in (it has just looked around there). Several images (a look-around) are one
+    question: ``more_views`` carries their regions. The best score wins, ties going to the larger region. *Global check* says yes unless the
     painted region lies mostly inside explored space (and the goal is not visible there).
     With ``error_rate`` p, each image question is answered wrongly with probability p: another
     region picked at random, or the verdict flipped (seeded, so runs repeat).
@@ -82,6 +84,10 @@ OUTSIDE_PENALTY = 8.0
 not a way on. Only known with ``room_lookup`` (ground truth)."""
 OUTSIDE_SHARE = 0.3
 """A region with fewer than this share of its projected points inside a room is outside."""
+SAME_ROOM_DISCOUNT = 0.3
+"""Factor on the hints (room prior, companions) of a region that leads into the kind of room
+the robot stands in: it has looked around this room without seeing the goal, so a VLM would
+look elsewhere first."""
 ROOM_SAMPLES = 32
 """Projected points per region sent to ``room_lookup``."""
 LIKELY_PRIOR = 0.5
@@ -154,12 +160,17 @@ class _Evidence:
     novelty: float
     outside: bool = False
     """The region shows the outside of the house (through a window): no way on."""
+    same_room: bool = False
+    """The region leads into the kind of room the robot stands in."""
 
     @property
     def score(self) -> float:
-        return (GOAL_WEIGHT * self.goal_visible + ROOM_WEIGHT * self.prior
-                + COMPANION_WEIGHT * min(len(self.companions), MAX_COMPANIONS)
-                + NOVELTY_WEIGHT * self.novelty - OUTSIDE_PENALTY * self.outside)
+        hints = (ROOM_WEIGHT * self.prior
+                 + COMPANION_WEIGHT * min(len(self.companions), MAX_COMPANIONS))
+        if self.same_room:
+            hints *= SAME_ROOM_DISCOUNT
+        return (GOAL_WEIGHT * self.goal_visible + hints + NOVELTY_WEIGHT * self.novelty
+                - OUTSIDE_PENALTY * self.outside)
 
 
 class OracleVLM(VLM):
@@ -275,9 +286,11 @@ class OracleVLM(VLM):
         if room is None:
             room = _room_from_objects(visible)
         prior = dict(likely_rooms(goal)).get(room, 0.0) if room else 0.0
+        here = lookup(*context.observation.pose.xy) if lookup else None
+        same_room = room is not None and here is not None and room_type(here) == room
         area = int(np.count_nonzero(regions.labels == region))
         return _Evidence(region, area, goal in visible, companions, room, prior,
-                         _novelty(points, context.map, depth), outside)
+                         _novelty(points, context.map, depth), outside, same_room)
 
 
 def _around(regions: CandidateRegions, region: int) -> tuple[tuple[slice, slice], np.ndarray]:
