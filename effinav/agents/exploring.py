@@ -85,6 +85,9 @@ def plannable(topdown: TopDownMap, radius: float) -> np.ndarray:
     return ~blocked & (topdown.free | ~topdown.explored)
 
 
+INITIAL_SPIN = "initial spin"
+"""Why the first spin of an episode turns (DESIGN.md step 1); it always turns all the way."""
+
 BUMP_WEIGHT = 5
 """Hits a collision adds to each bumped cell: a few passing free views must not erase it."""
 
@@ -166,7 +169,7 @@ class ExploringAgent(Agent):
         arc = np.stack([pose.x + reach * np.cos(angles), pose.y + reach * np.sin(angles)], 1)
         self.map.mark_obstacles_xy(np.repeat(arc, BUMP_WEIGHT, axis=0))
 
-    def start_spin(self, turns: int, why: str = "initial spin") -> None:
+    def start_spin(self, turns: int, why: str = INITIAL_SPIN) -> None:
         """Turn left ``turns`` times before anything else, keeping each frame seen on the way
         (``spin_frames``): the views a decision right after the spin may look at."""
         self.spins_left = turns
@@ -201,6 +204,8 @@ class ExploringAgent(Agent):
         return Action.TURN_LEFT
 
     def _decide(self, observation: Observation, free: np.ndarray, trace: StepTrace) -> Action:
+        if self.spins_left > 0 and self.goal_xy is not None and self._spin_why != INITIAL_SPIN:
+            self.spins_left = 0  # a look-around has done its job once the goal is in sight
         if self.spins_left > 0:
             return self._spin(observation, trace)
         if self.goal_xy is not None:
