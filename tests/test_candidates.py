@@ -143,3 +143,24 @@ def test_pruning_drops_regions_deep_inside_explored_space_and_keeps_the_edge():
     assert "no map cell" in dropped[3]
     kept, _ = prune_explored(region_points, explored, spec, margin_m=5.0)
     assert kept == [1, 2, 4]
+
+
+def test_views_number_on_from_each_other_and_show_only_what_is_offered():
+    from effinav.perception.candidate_views import numbered_images, view_candidates
+    from effinav.perception.candidates import LABEL_FILL
+
+    spec = GridSpec(-20.0, -20.0, 0.1, 400, 400)
+    ahead, ahead_proj = view_candidates(observation(two_openings()), "ahead", 5.0, spec, 0.015)
+    behind_pose = Pose(0.0, 0.0, math.pi)
+    behind, behind_proj = view_candidates(observation(two_openings(), behind_pose), "behind",
+                                          5.0, spec, 0.015, first=3)
+    assert ahead.regions.ids == [1, 2] and behind.regions.ids == [3, 4]
+    assert sorted({**ahead_proj, **behind_proj}) == [1, 2, 3, 4]
+    assert np.mean(behind_proj[3][:, 0]) < 0 < np.mean(ahead_proj[1][:, 0])  # behind is -x
+    images = numbered_images([ahead, behind], [2, 3])
+    assert len(images) == 2  # one per view holding an offered region, each captioned
+    alone = numbered_images([ahead, behind], [4])
+    assert len(alone) == 1 and not np.array_equal(alone[0], behind.observation.rgb)
+    assert tuple(images[1][1, 1]) == LABEL_FILL  # the caption band of "behind"
+    single = numbered_images([ahead], [1, 2])  # one view: the paper's image, no caption
+    assert len(single) == 1 and tuple(single[0][1, 1]) == (128, 128, 128)

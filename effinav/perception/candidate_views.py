@@ -59,10 +59,15 @@ def view_candidates(
 
 def renumber(regions: CandidateRegions, ids: list[int], first: int = 1) -> CandidateRegions:
     """The regions ``ids`` only, numbered ``first``, ``first + 1``, ... in that order."""
+    return relabel(regions, {region_id: first + k for k, region_id in enumerate(ids)})
+
+
+def relabel(regions: CandidateRegions, numbers: dict[int, int]) -> CandidateRegions:
+    """The regions named in ``numbers`` (old id -> new number) only, with their new numbers."""
     labels = np.zeros_like(regions.labels)
     kept = []
     by_id = {c.id: c for c in regions.regions}
-    for number, region_id in enumerate(ids, start=first):
+    for region_id, number in numbers.items():
         labels[regions.labels == region_id] = number
         old = by_id[region_id]
         kept.append(Candidate(number, old.area, old.centre, old.box))
@@ -76,17 +81,10 @@ def numbered_images(views: list[CandidateView], offered: list[int]) -> list[np.n
     left out."""
     images = []
     for view in views:
-        here = [i for i in offered if i in view.regions.ids]
-        if not here:
+        numbers = {i: k for k, i in enumerate(offered, start=1) if i in view.regions.ids}
+        if not numbers:
             continue
-        shown = CandidateRegions(np.zeros_like(view.regions.labels), [])
-        by_id = {c.id: c for c in view.regions.regions}
-        for region_id in here:
-            number = offered.index(region_id) + 1
-            shown.labels[view.regions.labels == region_id] = number
-            old = by_id[region_id]
-            shown.regions.append(Candidate(number, old.area, old.centre, old.box))
-        image = draw_numbered(view.observation.rgb, shown)
+        image = draw_numbered(view.observation.rgb, relabel(view.regions, numbers))
         images.append(caption(image, view.direction) if len(views) > 1 else image)
     return images
 
