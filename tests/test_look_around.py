@@ -69,3 +69,17 @@ def test_spins_again_only_away_from_earlier_spins():
         assert len(spots) >= 2 and len(looks) == 12 * (len(spots) - 1)
         for i, spot in enumerate(spots[1:], start=1):
             assert min(np.hypot(*(spot - earlier)) for earlier in spots[:i]) >= spacing
+
+
+def test_the_frontier_agent_looks_around_only_when_asked():
+    from effinav.agents.frontier import FrontierAgent
+    from tests.test_agents import generated_episode, run
+
+    house, episode = generated_episode(6)
+    counts = {}
+    for spacing in (0.0, 2.0):
+        agent = FrontierAgent(GroundTruthDetector())
+        agent.config.look_around_spacing = spacing
+        run(agent, house, episode, max_steps=150)
+        counts[spacing] = len(agent.spin_spots)
+    assert counts[0.0] == 1 and counts[2.0] >= 2

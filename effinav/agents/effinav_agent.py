@@ -100,11 +100,7 @@ class EffiNavAgent(ExploringAgent):
         """Spin before deciding where no spin has been made within ``look_around_spacing``:
         the decision then sees every direction (module a over four views), and the detector
         gets a full look at the new place."""
-        spacing = self.effinav.look_around_spacing
-        if spacing <= 0:
-            return False
-        here = np.asarray(observation.pose.xy, dtype=float)
-        return all(np.hypot(*(here - spot)) >= spacing for spot in self.spin_spots)
+        return self.far_from_spins(observation, self.effinav.look_around_spacing)
 
     def _decide_region(self, observation: Observation, free: np.ndarray,
                        trace: StepTrace) -> ExplorationTarget | None:

@@ -60,6 +60,11 @@ class AgentConfig:
     squeeze_steps: int = 40
     """When nothing is reachable with the clearance margin (a narrow passage), plan with the
     bare body radius for this many steps before trying the margin again."""
+    look_around_spacing: float = 0.0
+    """Spin 360 degrees before choosing a new target at least this many metres from every
+    earlier spin; 0 (the default): only the initial spin, as the paper's frontier baseline.
+    The EffiNav agent has its own ``effinav.look_around_spacing``; this one lets the frontier
+    agent look around too, to tell what the spins gain from what the VLM's choices gain."""
     frontier_min_size: int = 5
     """Frontier clusters smaller than this many cells are ignored."""
     frontier_reach: float = 0.3
@@ -189,9 +194,17 @@ class ExploringAgent(Agent):
         return [observation] + [frames[k * quarter] for k in (1, 2, 3)]
 
     def look_around_first(self, observation: Observation) -> bool:
-        """Whether to spin before the next exploration decision. The base agent spins only
-        at the start of an episode."""
-        return False
+        """Whether to spin before the next exploration decision: when ``look_around_spacing``
+        is set and no spin has been made that close (the frontier agent's default, 0, spins
+        only at the start of an episode, as the paper's baseline does)."""
+        return self.far_from_spins(observation, self.config.look_around_spacing)
+
+    def far_from_spins(self, observation: Observation, spacing: float) -> bool:
+        """At least ``spacing`` metres (> 0) from every spin of the episode so far."""
+        if spacing <= 0:
+            return False
+        here = np.asarray(observation.pose.xy, dtype=float)
+        return all(np.hypot(*(here - spot)) >= spacing for spot in self.spin_spots)
 
     def _spin(self, observation: Observation, trace: StepTrace) -> Action:
         if not self.spin_frames:
