@@ -1,7 +1,8 @@
 """A run that is killed or interrupted still leaves a recording that reads back.
 
-These start ``effinav run`` as a real subprocess (the random agent never stops by itself, so
-the episode is still running when the signal comes) and read the file with the app's reader.
+These start ``effinav run`` as a real subprocess (the random agent never stops by itself, and
+the step limit is far beyond what a loaded machine runs before the signal comes, so the episode
+is still running then) and read the file with the app's reader.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ WAIT_S = 120.0
 
 def start_run(out: Path) -> subprocess.Popen:
     command = [sys.executable, "-m", "app.cli", "run", "--env", "sim", "--agent", "random",
-               "--goal", "bed", "--seed", "3", "--max-steps", "400", "--out", str(out)]
+               "--goal", "bed", "--seed", "3", "--max-steps", "5000", "--out", str(out)]
     return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             cwd=Path(__file__).resolve().parents[1])
 
