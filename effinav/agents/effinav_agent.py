@@ -108,7 +108,7 @@ class EffiNavAgent(ExploringAgent):
         spec = self.map.spec
         frames = self.panorama(observation) if cfg.use_look_around_views else [observation]
         views, projected, offered, dropped = [], {}, [], {}
-        for frame, direction in zip(frames, DIRECTIONS):
+        for frame, direction in zip(frames, DIRECTIONS[: len(frames)], strict=True):
             view, view_projected, view_offered, view_dropped = self._view_candidates(
                 frame, direction, len(projected) + 1)
             views.append(view)

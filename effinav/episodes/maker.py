@@ -253,12 +253,11 @@ class VisibilityCheck:
         self._renderer = None
 
     def __call__(self, navgrid: NavGrid, obj: HouseObject, cells: np.ndarray) -> bool:
-        from effinav.sim.config import SimConfig
-
         flat = np.flatnonzero(cells)
         if flat.size == 0:
             return False
         if self._renderer is None:
+            from effinav.sim.config import SimConfig
             from effinav.sim.render import Renderer
             from effinav.sim.scene import build_scene
 

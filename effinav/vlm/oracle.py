@@ -35,8 +35,9 @@ How it decides
     that usually stand near the goal, and the share of its projection outside explored space.
     The room and object hints count less for a region leading into the kind of room the robot
     stands in (it has just looked around there). Several images (a look-around) are one
-    question: ``more_views`` carries their regions. The best score wins, ties going to the larger region. *Global check* says yes unless the
-    painted region lies mostly inside explored space (and the goal is not visible there).
+    question: ``more_views`` carries their regions. The best score wins, ties going to the
+    larger region. *Global check* says yes unless the painted region lies mostly inside
+    explored space (and the goal is not visible there).
     With ``error_rate`` p, each image question is answered wrongly with probability p: another
     region picked at random, or the verdict flipped (seeded, so runs repeat).
 """
