@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 
 from app.recording_reader import Recording, events, outcome
+from tests.signals import default_sigint
 
 MIN_STEPS = 5
 """Steps that must be on disk before the signal is sent."""
@@ -27,7 +28,7 @@ def start_run(out: Path) -> subprocess.Popen:
     command = [sys.executable, "-m", "app.cli", "run", "--env", "sim", "--agent", "random",
                "--goal", "bed", "--seed", "3", "--max-steps", "5000", "--out", str(out)]
     return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            cwd=Path(__file__).resolve().parents[1])
+                            cwd=Path(__file__).resolve().parents[1], preexec_fn=default_sigint)
 
 
 def wait_for_steps(run: subprocess.Popen, out: Path) -> int:

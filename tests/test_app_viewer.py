@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 
 from app.cli import main
+from tests.signals import default_sigint
 
 PROJECT_ROOT = Path(__file__).resolve().parents[1]
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
@@ -50,7 +51,8 @@ def served(recording):
     process = subprocess.Popen(
         [sys.executable, "-m", "app.cli", "replay", str(recording), "--serve",
          "--grpc-port", str(grpc_port), "--web-port", str(web_port)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=PROJECT_ROOT)
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=PROJECT_ROOT,
+        preexec_fn=default_sigint)
     url = process.stdout.readline().split(" at ")[-1].split()[0]
     deadline = time.monotonic() + 30
     while True:

@@ -24,6 +24,7 @@ from effinav.robots.go2_control import (
 )
 from effinav.types import Action, Pose
 from tests.conftest import PROJECT_ROOT
+from tests.signals import default_sigint
 
 
 class SimClock:
@@ -171,7 +172,8 @@ def test_dds_driver_turns_on_odometry_and_stops_when_interrupted(fake_go2):
     env = dict(os.environ, PYTHONPATH=str(PROJECT_ROOT))
     driver = subprocess.Popen([sys.executable, str(PROJECT_ROOT / "tests" / "go2_drive.py"),
                                str(domain)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                              text=True, cwd=PROJECT_ROOT, env=env)
+                              text=True, cwd=PROJECT_ROOT, env=env,
+                              preexec_fn=default_sigint)
     pose_line = driver.stdout.readline().split()
     assert pose_line[:1] == ["pose"], driver.stderr.read()
     assert float(pose_line[3]) == pytest.approx(math.radians(30), abs=math.radians(5))
