@@ -7,6 +7,8 @@ apt-get install chromium). The serving test alone needs neither.
 
 from __future__ import annotations
 
+import contextlib
+import os
 import shutil
 import signal
 import socket
@@ -52,7 +54,7 @@ def served(recording):
         [sys.executable, "-m", "app.cli", "replay", str(recording), "--serve",
          "--grpc-port", str(grpc_port), "--web-port", str(web_port)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=PROJECT_ROOT,
-        preexec_fn=default_sigint)
+        preexec_fn=default_sigint, start_new_session=True)
     url = process.stdout.readline().split(" at ")[-1].split()[0]
     deadline = time.monotonic() + 30
     while True:
@@ -61,13 +63,18 @@ def served(recording):
             break
         except OSError:
             if time.monotonic() > deadline or process.poll() is not None:
-                process.kill()
+                os.killpg(process.pid, signal.SIGKILL)
                 pytest.fail(f"the viewer did not start: {process.communicate()}")
             time.sleep(0.2)
     yield url, process, (grpc_port, web_port)
     if process.poll() is None:
         process.send_signal(signal.SIGINT)
-        process.communicate(timeout=30)
+        try:
+            process.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            pass
+    with contextlib.suppress(ProcessLookupError):  # never leave a viewer binary serving
+        os.killpg(process.pid, signal.SIGKILL)
 
 
 @pytest.mark.slow
