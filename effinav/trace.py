@@ -26,6 +26,7 @@ EVENT_KINDS = (
     "collision",
     "stuck_recovery",
     "memory_hit",
+    "stop_relaxed",
     "interrupted",
 )
 """The anomaly and state-change kinds an agent may report; `effinav inspect` lists them."""

@@ -180,3 +180,38 @@ def test_object_memory_merges_nearby_sightings():
     assert len(memory.of("bed")) == 2 and memory.of("bed")[0].sightings == 2
     assert memory.nearest("bed", (4.0, 4.0)).first_step == 12
     assert memory.nearest("sofa", (0, 0)) is None
+
+
+def pillow_on_a_wide_bed():
+    """A pillow 0.6 m in from the near edge of a bed that fills the room's far end, wall to
+    wall: no floor cell comes within 0.75 m of it, the nearest is about 0.9 m away (inside
+    the 1 m success distance)."""
+    bed = HouseObject(1, "bed", Box((5.0, 2.0, 0.25), (2.0, 4.0, 0.5)), room_id=0)
+    pillow = HouseObject(2, "pillow", Box((4.8, 2.0, 0.575), (0.4, 0.4, 0.15)), room_id=0)
+    house = box_room(6.0, 4.0, [bed, pillow])
+    episode = make_episodes([("box", house)], 1, 0, categories=["pillow"],
+                            geodesic_band=(0.0, 30.0))[0]
+    episode.start_pose = Pose(1.5, 2.0, 0.0)
+    return house, episode
+
+
+def test_a_goal_out_of_reach_on_furniture_is_stopped_at_from_the_nearest_floor():
+    house, episode = pillow_on_a_wide_bed()
+    traces = []
+    agent = FrontierAgent(GroundTruthDetector())
+    agent.config.spin_turns = 0
+    outcome = run(agent, house, episode, traces=traces)
+    assert outcome.success is True and outcome.stop_reason == "agent_stop"
+    assert outcome.steps < 20
+    assert any(e.kind == "stop_relaxed" for t in traces for e in t.events)
+    stop_distance = float(traces[-1].reason.split()[1])
+    assert agent.config.reach_distance < stop_distance <= agent.config.stop_distance_max
+
+
+def test_without_the_relaxed_stop_a_goal_out_of_reach_is_given_up():
+    house, episode = pillow_on_a_wide_bed()
+    agent = FrontierAgent(GroundTruthDetector())
+    agent.config.spin_turns = 0
+    agent.config.stop_distance_max = agent.config.reach_distance
+    outcome = run(agent, house, episode, max_steps=150)
+    assert outcome.success is False  # it explores instead, and stops with nothing left

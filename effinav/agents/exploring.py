@@ -13,6 +13,7 @@ import dataclasses
 import time
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 
 from effinav.agents.base import Agent
@@ -51,6 +52,11 @@ class AgentConfig:
     are 5 cm, so a path planned with the bare radius grazes door jambs and collides."""
     reach_distance: float = 0.75
     """Stop when the map distance to the goal region is below this (15 px at 5 cm)."""
+    stop_distance_max: float = 0.95
+    """When no path leads to within ``reach_distance`` of the goal (a pillow in the middle of
+    a bed, the bed against a wall), stop at the nearest seen-free cell instead if it is within
+    this distance, rather than give up the goal and explore. Kept under the 1 m success
+    distance; ``reach_distance`` turns the fallback off."""
     redetect_every: int = 5
     """While approaching a found goal, re-run the detector every this many steps."""
     redecide_every: int = 20
@@ -224,9 +230,17 @@ class ExploringAgent(Agent):
         if self.goal_xy is not None:
             status = self.approacher.step(self.map, free, observation.pose,
                                           observation.collided, trace)
+            if status.state == "no_path" and self._relax_stop_distance(free, trace):
+                status = self.approacher.step(self.map, free, observation.pose,
+                                              observation.collided, trace)
+            if status.state == "arrived" and self._one_step_short(observation):
+                trace.mode, trace.reason = "approach", (
+                    f"path done {self.approacher.distance(observation.pose):.2f} m from the "
+                    f"{self.goal}: one more step to within {self.approacher.reach:.2f} m")
+                return Action.MOVE_FORWARD
             if status.state == "arrived":
                 trace.mode = "stop"
-                trace.reason = (f"within {self.config.reach_distance:.2f} m of the "
+                trace.reason = (f"within {self.approacher.reach:.2f} m of the "
                                 f"{self.goal} region")
                 return Action.STOP
             if status.action is not None:
@@ -234,6 +248,52 @@ class ExploringAgent(Agent):
                 return status.action
             trace.event("no_path", f"the {self.goal} region is not reachable yet; exploring")
         return self._explore(observation, free, trace)
+
+    def _relax_stop_distance(self, free: np.ndarray, trace: StepTrace) -> bool:
+        """Nothing within ``reach_distance`` of the goal is reachable: make the nearest
+        seen-free cell the stop point when it is within ``stop_distance_max``. True when the
+        approach has a new, larger stop distance to try."""
+        cfg, spec, nav = self.config, self.map.spec, self.approacher
+        if nav.reach > cfg.reach_distance or cfg.stop_distance_max <= cfg.reach_distance:
+            return False
+        rows, cols = spec.to_cell(self.goal_xy[:, 0], self.goal_xy[:, 1])
+        inside = spec.contains(rows, cols)
+        seen_free = free & self.map.free
+        if not inside.any() or not seen_free.any():
+            return False
+        not_goal = np.ones(spec.shape, np.uint8)
+        not_goal[rows[inside], cols[inside]] = 0
+        cells_away = cv2.distanceTransform(not_goal, cv2.DIST_L2, 5)
+        nearest = (float(cells_away[seen_free].min()) + 0.5) * spec.resolution
+        if not cfg.reach_distance < nearest <= cfg.stop_distance_max:
+            return False
+        nav.reach, nav.path = nearest, None
+        trace.event("stop_relaxed", f"no way to within {cfg.reach_distance:.2f} m of the "
+                    f"{self.goal}; stopping at the nearest seen floor, {nearest:.2f} m away",
+                    "INFO")
+        return True
+
+    def _one_step_short(self, observation: Observation) -> bool:
+        """Whether a relaxed approach ended a step short of its stop distance and one step
+        straight ahead, clear for the bare body, closes it. The follower calls a path done
+        within a step of its end: at the plain 0.75 m that still stops inside the success
+        distance (an extra step would only lengthen the path), at a relaxed 0.95 m it might
+        not."""
+        nav, pose = self.approacher, observation.pose
+        if (nav.reach <= self.config.reach_distance or observation.collided
+                or nav.distance(pose) <= nav.reach):
+            return False
+        step = nav.follower.config.forward_step
+        heading = np.array([np.cos(pose.yaw), np.sin(pose.yaw)])
+        here = np.asarray(pose.xy, dtype=float)
+        if np.min(np.linalg.norm(nav.points - (here + step * heading), axis=1)) > nav.reach:
+            return False
+        along = here + np.linspace(0.0, step, 11)[:, None] * heading
+        spec = self.map.spec
+        rows, cols = spec.to_cell(along[:, 0], along[:, 1])
+        if not spec.contains(rows, cols).all():
+            return False
+        return bool(plannable(self.map, self.config.body_radius)[rows, cols].all())
 
     def _explore(self, observation: Observation, free: np.ndarray, trace: StepTrace) -> Action:
         """Keep driving to the current exploration target; choose a new one when it is
