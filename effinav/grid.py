@@ -64,3 +64,13 @@ class GridSpec:
     def contains(self, row, col):
         row, col = np.asarray(row), np.asarray(col)
         return (row >= 0) & (row < self.rows) & (col >= 0) & (col < self.cols)
+
+    def mask_of(self, points_xy) -> np.ndarray:
+        """Boolean grid of the cells holding at least one of the N x 2 world (x, y) points;
+        points outside the grid are dropped."""
+        points_xy = np.asarray(points_xy, dtype=np.float64).reshape(-1, 2)
+        rows, cols = self.to_cell(points_xy[:, 0], points_xy[:, 1])
+        inside = self.contains(rows, cols)
+        mask = np.zeros(self.shape, bool)
+        mask[rows[inside], cols[inside]] = True
+        return mask

@@ -195,10 +195,7 @@ class EffiNavAgent(ExploringAgent):
         """Module c: the nearest reachable cell of the region's projection, dilating the
         destination mask one cell at a time when none is reachable."""
         spec = self.map.spec
-        rows, cols = spec.to_cell(points_xy[:, 0], points_xy[:, 1])
-        inside = spec.contains(rows, cols)
-        mask = np.zeros(spec.shape, np.uint8)
-        mask[rows[inside], cols[inside]] = 1
+        mask = spec.mask_of(points_xy).astype(np.uint8)
         start = spec.to_cell(observation.pose.x, observation.pose.y)
         start = snap_to_free(free, (int(start[0]), int(start[1])), 1.0 / spec.resolution)
         if start is None:

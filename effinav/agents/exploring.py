@@ -23,7 +23,7 @@ from effinav.mapping.config import MapConfig
 from effinav.mapping.frontiers import find_frontiers, nearest_frontier
 from effinav.mapping.topdown import TopDownMap
 from effinav.perception.goal_region import goal_points
-from effinav.planning.follower import FollowerConfig
+from effinav.planning.follower import FollowerConfig, Traversable
 from effinav.planning.freespace import inflate
 from effinav.trace import MapLayers, StepTrace
 from effinav.types import Action, Observation
@@ -256,14 +256,11 @@ class ExploringAgent(Agent):
         cfg, spec, nav = self.config, self.map.spec, self.approacher
         if nav.reach > cfg.reach_distance or cfg.stop_distance_max <= cfg.reach_distance:
             return False
-        rows, cols = spec.to_cell(self.goal_xy[:, 0], self.goal_xy[:, 1])
-        inside = spec.contains(rows, cols)
+        goal = spec.mask_of(self.goal_xy)
         seen_free = free & self.map.free
-        if not inside.any() or not seen_free.any():
+        if not goal.any() or not seen_free.any():
             return False
-        not_goal = np.ones(spec.shape, np.uint8)
-        not_goal[rows[inside], cols[inside]] = 0
-        cells_away = cv2.distanceTransform(not_goal, cv2.DIST_L2, 5)
+        cells_away = cv2.distanceTransform((~goal).astype(np.uint8), cv2.DIST_L2, 5)
         nearest = (float(cells_away[seen_free].min()) + 0.5) * spec.resolution
         if not cfg.reach_distance < nearest <= cfg.stop_distance_max:
             return False
@@ -284,16 +281,12 @@ class ExploringAgent(Agent):
                 or nav.distance(pose) <= nav.reach):
             return False
         step = nav.follower.config.forward_step
-        heading = np.array([np.cos(pose.yaw), np.sin(pose.yaw)])
         here = np.asarray(pose.xy, dtype=float)
-        if np.min(np.linalg.norm(nav.points - (here + step * heading), axis=1)) > nav.reach:
+        ahead = here + step * np.array([np.cos(pose.yaw), np.sin(pose.yaw)])
+        if np.min(np.linalg.norm(nav.points - ahead, axis=1)) > nav.reach:
             return False
-        along = here + np.linspace(0.0, step, 11)[:, None] * heading
-        spec = self.map.spec
-        rows, cols = spec.to_cell(along[:, 0], along[:, 1])
-        if not spec.contains(rows, cols).all():
-            return False
-        return bool(plannable(self.map, self.config.body_radius)[rows, cols].all())
+        body_free = Traversable(plannable(self.map, self.config.body_radius), self.map.spec)
+        return body_free.segment_clear(here, ahead)
 
     def _explore(self, observation: Observation, free: np.ndarray, trace: StepTrace) -> Action:
         """Keep driving to the current exploration target; choose a new one when it is

@@ -107,10 +107,7 @@ class Navigator:
     def target_mask(self, topdown: TopDownMap, free: np.ndarray) -> np.ndarray:
         """Traversable cells within ``reach`` (less half a cell) of a target point."""
         spec = topdown.spec
-        rows, cols = spec.to_cell(self.points[:, 0], self.points[:, 1])
-        inside = spec.contains(rows, cols)
-        mask = np.zeros(spec.shape, np.uint8)
-        mask[rows[inside], cols[inside]] = 1
+        mask = spec.mask_of(self.points).astype(np.uint8)
         radius = max(0, int(self.reach / spec.resolution - 0.5))
         if radius > 0:
             kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)

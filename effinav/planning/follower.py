@@ -122,7 +122,7 @@ class PathFollower:
         stuck = self._stuck_reason(here, collided)
         if stuck:
             return self._start_recovery(stuck)
-        grid = None if free is None else _Traversable(free, spec)
+        grid = None if free is None else Traversable(free, spec)
         waypoint = self._waypoint(here, grid)
         turns = self._turns_to_best_heading(pose, waypoint, grid)
         if turns == 0:
@@ -135,7 +135,7 @@ class PathFollower:
             reason += f", best clear heading {turns:+d} turns"
         return FollowerStep(action, "turn", reason, (float(waypoint[0]), float(waypoint[1])))
 
-    def _waypoint(self, here: np.ndarray, grid: _Traversable | None) -> np.ndarray:
+    def _waypoint(self, here: np.ndarray, grid: Traversable | None) -> np.ndarray:
         """The path point ``lookahead`` further along; with a grid, the farthest point up to
         there that is in straight-line sight through traversable cells."""
         target_arc = self._arc[self._index] + self.config.lookahead
@@ -148,7 +148,7 @@ class PathFollower:
         return self._path[j]
 
     def _turns_to_best_heading(self, pose: Pose, waypoint: np.ndarray,
-                               grid: _Traversable | None) -> int:
+                               grid: Traversable | None) -> int:
         """Signed number of turns (positive = left) to the heading to drive along next.
 
         Without a grid: the heading nearest the bearing to the waypoint, so the follower turns
@@ -217,7 +217,7 @@ class PathFollower:
         return FollowerStep(action, "recover", self._recovery_reason, None, replan=done)
 
 
-class _Traversable:
+class Traversable:
     """Straight-line checks on a traversable grid, sampled every half cell like the
     simulator's collision test."""
 
