@@ -203,7 +203,8 @@ def test_a_goal_out_of_reach_on_furniture_is_stopped_at_from_the_nearest_floor()
     outcome = run(agent, house, episode, traces=traces)
     assert outcome.success is True and outcome.stop_reason == "agent_stop"
     assert outcome.steps < 20
-    assert any(e.kind == "stop_relaxed" for t in traces for e in t.events)
+    relaxed = [e for t in traces for e in t.events if e.kind == "stop_relaxed"]
+    assert len(relaxed) == 1  # re-detections work it out again, but say it only once
     stop_distance = float(traces[-1].reason.split()[1])
     assert agent.config.reach_distance < stop_distance <= agent.config.stop_distance_max
 

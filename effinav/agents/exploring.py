@@ -144,6 +144,10 @@ class ExploringAgent(Agent):
         self._idle = 0
         self._squeeze_steps = 0
         self._last_detect = -10**9
+        self._relaxed_to: float | None = None
+        """The stop distance the last ``stop_relaxed`` event announced: each re-detection
+        resets the approach to ``reach_distance`` and the fallback is worked out again, but
+        it is only worth saying when the answer changes."""
 
     # -- the step -------------------------------------------------------------------------
     def act(self, observation: Observation) -> tuple[Action, StepTrace]:
@@ -265,9 +269,11 @@ class ExploringAgent(Agent):
         if not cfg.reach_distance < nearest <= cfg.stop_distance_max:
             return False
         nav.reach, nav.path = nearest, None
-        trace.event("stop_relaxed", f"no way to within {cfg.reach_distance:.2f} m of the "
-                    f"{self.goal}; stopping at the nearest seen floor, {nearest:.2f} m away",
-                    "INFO")
+        if self._relaxed_to is None or abs(nearest - self._relaxed_to) >= spec.resolution:
+            trace.event("stop_relaxed", f"no way to within {cfg.reach_distance:.2f} m of the "
+                        f"{self.goal}; stopping at the nearest seen floor, {nearest:.2f} m "
+                        "away", "INFO")
+            self._relaxed_to = nearest
         return True
 
     def _one_step_short(self, observation: Observation) -> bool:
