@@ -1,12 +1,17 @@
 """Two evaluation runs side by side, on the episodes they have in common.
 
 Only common episodes (same scene and episode id) are compared, so a run that is still going,
-or one made with ``--limit``, is compared fairly with a complete one.
+or one made with ``--limit``, is compared fairly with a complete one. Besides the tables, the
+SPL gain of B over A comes with a paired bootstrap interval (is it more than the luck of the
+episodes?), split by whether the VLM run made any decision (where the goal is seen in the
+initial spin, a VLM agent and its baseline drive the same path), and the episodes that moved
+most are listed: the ones to replay.
 """
 
 from __future__ import annotations
 
 from effinav.eval.metrics import aggregate
+from effinav.eval.paired import paired_ratio
 from effinav.eval.report import method_name, pct, table
 from effinav.eval.results import result_key
 from effinav.eval.summary import line_metrics
@@ -31,6 +36,7 @@ def compare_runs(name_a: str, lines_a: list[dict], name_b: str, lines_b: list[di
     out += table(["run", "episodes", "SR↑", "SPL↑", "EoS↑"],
                  [[run, r.overall.episodes, pct(r.overall.sr), pct(r.overall.spl),
                    pct(r.overall.eos)] for run, r in (("A", report_a), ("B", report_b))])
+    out += ["", *_spl_gain(common, a, b)]
     out += ["", "Per scene (B - A, percentage points):", ""]
     rows = []
     for scene, sa in report_a.per_scene.items():
@@ -46,7 +52,55 @@ def compare_runs(name_a: str, lines_a: list[dict], name_b: str, lines_b: list[di
         out += table(["scene", "episode", "goal", "A", "B"],
                      [[f"`{k[0]}`", k[1], a[k].get("goal"), _verdict(a[k]), _verdict(b[k])]
                       for k in differ])
+    out += ["", *_largest_changes(common, a, b)]
     return "\n".join(out) + "\n"
+
+
+MOST_CHANGED = 5
+"""Episodes listed each way in "largest SPL changes"."""
+
+
+def _spl(line: dict) -> float:
+    return float(line.get("spl") or 0.0)
+
+
+def _calls(line: dict) -> int:
+    return int(line.get("vlm_calls") or 0)
+
+
+def _spl_gain(common: list, a: dict, b: dict) -> list[str]:
+    """The SPL gain of B over A with its interval, overall and split by VLM decisions."""
+    def gain(keys: list) -> str:
+        return paired_ratio([_spl(a[k]) for k in keys], [_spl(b[k]) for k in keys]).text()
+
+    out = [f"SPL, B against A: {gain(common)}"]
+    vlm_run, lines = ("B", b) if any(_calls(b[k]) for k in common) else ("A", a)
+    decided = [k for k in common if _calls(lines[k])]
+    if decided and len(decided) < len(common):
+        rest = [k for k in common if not _calls(lines[k])]
+        out += [f"- where {vlm_run} asked the VLM at least once: {gain(decided)}",
+                f"- where {vlm_run} asked no VLM (both usually drive the same path): "
+                f"{gain(rest)}"]
+    return out
+
+
+def _largest_changes(common: list, a: dict, b: dict) -> list[str]:
+    """The episodes whose SPL moved most, each way."""
+    moved = sorted((k for k in common if _spl(a[k]) != _spl(b[k])),
+                   key=lambda k: _spl(b[k]) - _spl(a[k]))
+    if not moved:
+        return ["Episodes whose SPL differs: 0"]
+    gains = [k for k in reversed(moved) if _spl(b[k]) > _spl(a[k])][:MOST_CHANGED]
+    losses = [k for k in moved if _spl(b[k]) < _spl(a[k])][:MOST_CHANGED]
+    picks = gains + losses
+    rows = [[f"`{k[0]}`", k[1], a[k].get("goal"),
+             f"{float(a[k].get('geodesic_distance') or 0.0):.1f}",
+             f"{_spl(a[k]):.2f}", f"{_spl(b[k]):.2f}", f"{_spl(b[k]) - _spl(a[k]):+.2f}",
+             a[k].get("steps", "-"), b[k].get("steps", "-"), _calls(b[k])] for k in picks]
+    return [f"Episodes whose SPL differs: {len(moved)}; the largest changes each way "
+            f"(at most {MOST_CHANGED}):", "",
+            *table(["scene", "episode", "goal", "geodesic m", "SPL A", "SPL B", "ΔSPL",
+                    "steps A", "steps B", "VLM calls B"], rows)]
 
 
 def _delta(x: float | None, y: float | None) -> str:
