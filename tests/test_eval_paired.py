@@ -28,6 +28,15 @@ def test_the_interval_is_the_same_every_time():
     assert paired_ratio(a, b) == paired_ratio(a, b)
 
 
+def test_compare_does_not_depend_on_the_order_results_arrived_in():
+    a = [line(i, 0.1 * i) for i in range(8)]
+    b = [line(i, 0.1 * i + (0.3 if i % 3 == 0 else 0.0), calls=4) for i in range(8)]
+    gain = [r for r in compare_runs("a", a, "b", b).splitlines() if r.startswith("SPL, B")]
+    shuffled = [r for r in compare_runs("a", a[::-1], "b", b[3:] + b[:3]).splitlines()
+                if r.startswith("SPL, B")]
+    assert gain == shuffled and "paired bootstrap" in gain[0]
+
+
 def test_no_ratio_when_the_baseline_scores_nothing():
     result = paired_ratio([0.0, 0.0], [0.3, 0.1])
     assert result.gain is None and "B/A" not in result.text()

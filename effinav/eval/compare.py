@@ -69,7 +69,11 @@ def _calls(line: dict) -> int:
 
 
 def _spl_gain(common: list, a: dict, b: dict) -> list[str]:
-    """The SPL gain of B over A with its interval, overall and split by VLM decisions."""
+    """The SPL gain of B over A with its interval, overall and split by VLM decisions. The
+    episodes are taken in a fixed order (results arrive in the order episodes finished), so
+    the interval does not depend on how the runs were scheduled."""
+    common = sorted(common)
+
     def gain(keys: list) -> str:
         return paired_ratio([_spl(a[k]) for k in keys], [_spl(b[k]) for k in keys]).text()
 
