@@ -408,3 +408,44 @@ def test_goals_no_camera_can_see_are_left_out():
     seen = make_episodes([("box", house)], 2, 0, categories=["bed", "floor lamp"],
                          geodesic_band=band)
     assert len(seen) == 2 and {e.object_category for e in seen} <= {"bed", "floor lamp"}
+
+
+def _goal_seen_in_start_spin(house, episode) -> bool:
+    """Spin the built-in simulator 12 x 30 degrees at the episode's start, as the agents do,
+    and ask the ground-truth detector about every frame."""
+    from effinav.envs.sim_env import SimEnv
+    from effinav.perception.gt_detector import GroundTruthDetector
+
+    env, detector = SimEnv(house), GroundTruthDetector()
+    frames = [env.reset(episode)] + [env.step("turn_left") for _ in range(11)]
+    return any(detector.detect(frame, episode.object_category) for frame in frames)
+
+
+def test_hidden_start_keeps_only_starts_the_goal_cannot_be_seen_from():
+    """The bed stands in the bedroom; from most of the living room the doorway hides it. With
+    ``hidden_start`` every start is one the agents' initial spin does not detect the bed from
+    (checked in the simulator itself, not with the maker's renderer); without it, some starts
+    see the bed at once, so the check has something to remove."""
+    house = two_rooms_and_closet()
+    plain = make_episodes([("test/0", house)], 8, 3, categories=["bed"])
+    assert any(_goal_seen_in_start_spin(house, e) for e in plain)
+    hidden = make_episodes([("test/0", house)], 8, 3, categories=["bed"], hidden_start=True)
+    assert len(hidden) == 8
+    assert [e.episode_id for e in hidden] == [str(i) for i in range(8)]
+    for episode in hidden:
+        assert episode.info["goal_hidden_from_start"] is True
+        assert episode.start_pose.x > 5.0, "the bed is in view from anywhere in the bedroom"
+        assert not _goal_seen_in_start_spin(house, episode)
+    again = make_episodes([("test/0", house)], 8, 3, categories=["bed"], hidden_start=True)
+    assert [e.start_pose for e in again] == [e.start_pose for e in hidden]
+
+
+def test_hidden_start_in_a_single_room_gives_no_episodes():
+    """A goal in view from every start of the house: no episode, rather than a visible one."""
+    from tests.sim_fixtures import box_room
+
+    bed = HouseObject(1, "bed", Box((3.0, 1.5, 0.45), (2.0, 1.6, 0.9)), room_id=0)
+    house = box_room(6.0, 3.0, [bed])
+    options = dict(categories=["bed"], geodesic_band=(0.0, 30.0))
+    assert len(make_episodes([("box", house)], 2, 0, **options)) == 2
+    assert make_episodes([("box", house)], 2, 0, hidden_start=True, **options) == []

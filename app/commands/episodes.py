@@ -34,6 +34,10 @@ def register(sub) -> None:
                       help="smallest geodesic distance, metres (default 1)")
     make.add_argument("--max-distance", type=float, default=30.0,
                       help="largest geodesic distance, metres (default 30)")
+    make.add_argument("--hidden-start", action="store_true",
+                      help="keep only starts the goal cannot be seen from: the ground-truth "
+                      "detector reports nothing during a 360-degree spin there (as the paper's "
+                      "real-world comparison chose its starts), so every episode needs exploring")
     make.add_argument("--out", required=True, metavar="FILE.json.gz", help="output file")
     make.set_defaults(handler=make_main)
 
@@ -56,11 +60,12 @@ def make_main(args) -> int:
             raise ValueError("--houses needs --assets (the ProcTHOR asset-database.json)")
         episodes = make_episodes_for_procthor(
             Path(args.houses), Path(args.assets), args.per_house, args.seed,
-            categories=categories, geodesic_band=band,
+            categories=categories, geodesic_band=band, hidden_start=args.hidden_start,
         )
     else:
         episodes = make_episodes_for_generated(
-            args.generated, args.per_house, args.seed, categories=categories, geodesic_band=band
+            args.generated, args.per_house, args.seed, categories=categories,
+            geodesic_band=band, hidden_start=args.hidden_start,
         )
     write_episodes(Path(args.out), episodes)
     print(f"wrote {len(episodes)} episodes to {args.out}")

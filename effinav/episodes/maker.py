@@ -12,9 +12,10 @@ behind a wall would still make episodes, won by stopping on the other side of th
 usable, every instance's whole success region counts, for L* as for success.
 
 An instance must also be *visible*: rendered from a few cells of its success region, facing
-it, some frame must show enough of it for a detector (``VISIBLE_PIXELS``). Box-model houses can
-hide an object completely (ProcTHOR pillows inside a bed's bounding box); an episode asking for
-one could only be won by luck. Hidden instances are left out of the goals.
+it, some frame must show enough of it for a detector (effinav.episodes.visibility). Hidden
+instances are left out of the goals. With ``hidden_start`` a start is kept only if the goal is
+*not* in view from it: the ground-truth detector reports no instance during a 360-degree spin
+there (other draws are tried, up to ``START_DRAWS``), so every episode needs exploring.
 
 ``info`` holds Habitat's ``euclidean_distance`` (here: straight-line distance from the start to
 the nearest goal footprint) and ``closest_goal_object_id`` (the instance nearest by geodesic).
@@ -33,6 +34,7 @@ import numpy as np
 
 from effinav.episodes.model import GoalInstance, ObjectNavEpisode, ViewPoint
 from effinav.episodes.scenes import generated_scene_id, procthor_scene_id
+from effinav.episodes.visibility import HouseRenders, StartSpinCheck, VisibilityCheck
 from effinav.polygon import distance_to_polygon
 from effinav.sim.categories import GENERIC_CATEGORY, canonical_category
 from effinav.sim.house import House, HouseObject
@@ -72,14 +74,16 @@ def make_episodes(
     body_radius: float = 0.18,
     view_points_per_goal: int = 4,
     require_visible: bool = True,
+    hidden_start: bool = False,
 ) -> list[ObjectNavEpisode]:
     """Up to ``per_house`` episodes for each ``(scene_id, house)``, ids ``"0", "1", ...``.
 
     ``categories`` limits the goal categories (default: every category in the house but the
     generic ``"object"``); a house with no usable category gives no episodes. The category of
     each episode is drawn uniformly among the usable ones, then the start uniformly among its
-    cells in the band. ``require_visible`` drops goal instances no camera can see (see the
-    module docstring).
+    cells in the band. ``require_visible`` drops goal instances no camera can see;
+    ``hidden_start`` keeps only starts the goal cannot be seen from (see the module docstring;
+    a house where ``START_DRAWS`` draws find none gives fewer episodes).
     """
     categories = _goal_categories(categories)
     low, high = geodesic_band
@@ -94,17 +98,29 @@ def make_episodes(
         reachable = largest_component(navgrid.free)
         present = house.categories() - {GENERIC_CATEGORY}
         wanted = sorted(present if categories is None else set(categories))
-        visible = VisibilityCheck(house) if require_visible else None
+        renders = HouseRenders(house)
+        visible = VisibilityCheck(renders) if require_visible else None
+        in_view = StartSpinCheck(renders) if hidden_start else None
         targets = [
             t for c in wanted
             if (t := _target(navgrid, reachable, house, c, geodesic_band, success_distance,
                              view_points_per_goal, rng, visible)) is not None
         ]
         for _ in range(per_house if targets else 0):
-            target = targets[int(rng.integers(len(targets)))]
-            episode_id = str(len(episodes))
-            episodes.append(_episode(episode_id, scene_id, navgrid, target, rng))
+            for _draw in range(START_DRAWS if in_view is not None else 1):
+                target = targets[int(rng.integers(len(targets)))]
+                episode = _episode(str(len(episodes)), scene_id, navgrid, target, rng)
+                if in_view is None:
+                    episodes.append(episode)
+                elif not in_view(episode.start_pose, episode.object_category):
+                    episode.info["goal_hidden_from_start"] = True
+                    episodes.append(episode)
+                    break
     return episodes
+
+
+START_DRAWS = 30
+"""Draws (category and start) tried per episode when the goal must be hidden from the start."""
 
 
 def make_episodes_for_generated(
@@ -232,50 +248,6 @@ def _target(
         for o, c, r in zip(objects, cells, in_room, strict=True)
     ]
     return _Target(category, objects, goals, cells, starts, distance, nearest)
-
-
-VISIBLE_PIXELS = 200
-"""Pixels of a 640 x 480 frame an instance must fill to count as visible: the ground-truth
-detector's ``min_pixels``, so a visible goal is one it can report."""
-VISIBILITY_VIEWS = 8
-"""Cells of the success region rendered from when checking that an instance is visible."""
-VISIBILITY_WIDTH = 160
-"""Width of the visibility renders (pixels; VISIBLE_PIXELS scales with the area)."""
-
-
-class VisibilityCheck:
-    """``check(navgrid, obj, cells)``: whether ``obj`` shows in some frame rendered from a few
-    of ``cells`` (its reachable success region), facing it. The scene is built on first use,
-    so houses whose categories are all unusable for other reasons cost nothing."""
-
-    def __init__(self, house: House) -> None:
-        self.house = house
-        self._renderer = None
-
-    def __call__(self, navgrid: NavGrid, obj: HouseObject, cells: np.ndarray) -> bool:
-        flat = np.flatnonzero(cells)
-        if flat.size == 0:
-            return False
-        if self._renderer is None:
-            from effinav.sim.config import SimConfig
-            from effinav.sim.render import Renderer
-            from effinav.sim.scene import build_scene
-
-            width = VISIBILITY_WIDTH
-            config = SimConfig(width=width, height=width * 3 // 4)
-            self._renderer = Renderer(build_scene(self.house), config)
-        config = self._renderer.config
-        least = VISIBLE_PIXELS * (config.width * config.height) / (640 * 480)
-        picks = flat[np.linspace(0, flat.size - 1, min(VISIBILITY_VIEWS, flat.size)).astype(int)]
-        rows, cols = np.unravel_index(picks, cells.shape)
-        xs, ys = navgrid.spec.to_world(rows, cols)
-        cx, cy = obj.box.center[0], obj.box.center[1]
-        for x, y in zip(xs, ys, strict=True):
-            pose = Pose(float(x), float(y), math.atan2(cy - y, cx - x))
-            frame = self._renderer.render(pose)
-            if np.count_nonzero(frame.instance == obj.instance_id) >= least:
-                return True
-        return False
 
 
 def _room_cells(navgrid: NavGrid, house: House, obj: HouseObject) -> np.ndarray:
