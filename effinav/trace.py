@@ -27,7 +27,6 @@ EVENT_KINDS = (
     "stuck_recovery",
     "memory_hit",
     "stop_relaxed",
-    "new_destination",
     "interrupted",
 )
 """The anomaly and state-change kinds an agent may report; `effinav inspect` lists them."""

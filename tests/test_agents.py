@@ -7,7 +7,6 @@ and replay backends), with outcomes judged by the simulator's success rule.
 from __future__ import annotations
 
 import json
-from dataclasses import replace as dataclasses_replace
 
 import numpy as np
 
@@ -145,44 +144,6 @@ def test_module_c_dilates_an_unreachable_destination():
     assert dest is not None
     r, c = spec.to_cell(dest[0], dest[1])
     assert free[r, c] and c == col + 19
-
-
-def test_a_cut_way_to_an_accepted_region_takes_another_of_its_cells_not_a_new_question():
-    """Module c again, not the VLM: when the destination cell of an accepted region becomes
-    unreachable, the nearest reachable cell of the same region (dilated as module c does)
-    becomes the destination; only a region with no reachable cell left is given up, and a
-    frontier target has no region to fall back on."""
-    from effinav.agents.exploring import ExplorationTarget
-    from effinav.trace import StepTrace
-
-    house, episode = generated_episode(3)
-    env = SimEnv(house)
-    agent = EffiNavAgent(oracle_for(house), GroundTruthDetector())
-    agent.reset("bed")
-    observation = env.reset(episode)
-    agent.act(observation)
-    spec = agent.map.spec
-    free = np.zeros(spec.shape, bool)
-    row, col = spec.to_cell(observation.pose.x, observation.pose.y)
-    free[row - 3:row + 4, col - 3:col + 20] = True
-    cut = np.array(spec.to_world(row + 30, col))  # the old destination: walled off now
-    region = np.array([cut, spec.to_world(row, col + 15), spec.to_world(row, col + 40)])
-    target = ExplorationTarget(cut[None, :], 0.3, "region 2", "VLM chose region 2 of [1, 2]",
-                               region=region)
-    trace = StepTrace()
-    calls = agent.vlm_calls
-    again = agent.retarget(target, observation, free, trace)
-    assert again is not None and agent.vlm_calls == calls
-    assert np.allclose(again.points, [spec.to_world(row, col + 15)])
-    assert (again.label, again.reason, again.region is region) == (
-        target.label, target.reason, True)
-    assert [e.kind for e in trace.events] == ["new_destination"]
-    walled = dataclasses_replace(target, region=np.array([cut]))
-    assert agent.retarget(walled, observation, free, StepTrace()) is None
-    frontier = dataclasses_replace(target, region=None)
-    assert agent.retarget(frontier, observation, free, StepTrace()) is None
-    assert agent.retarget(again, observation, free, StepTrace()) is None, \
-        "the same cell again is no new destination"
 
 
 def test_stop_is_the_last_action():

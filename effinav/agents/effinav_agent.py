@@ -19,7 +19,6 @@ Everything else (map, spin, detection, approach, stop, re-deciding) is the Explo
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from dataclasses import dataclass
 
@@ -168,25 +167,9 @@ class EffiNavAgent(ExploringAgent):
             trace.destination_cells = projected[chosen]
             return ExplorationTarget(destination[None, :], self.config.frontier_reach,
                                      f"region {chosen}",
-                                     f"VLM chose region {chosen} of {offered}{where}",
-                                     region=projected[chosen])
+                                     f"VLM chose region {chosen} of {offered}{where}")
         trace.event("all_rejected", f"every candidate ({offered}) was rejected")
         return None
-
-    def retarget(self, target: ExplorationTarget, observation: Observation, free: np.ndarray,
-                 trace: StepTrace) -> ExplorationTarget | None:
-        """Module c again, on the region the VLM accepted: a newly seen obstacle cuts the way
-        to the destination cell, not the decision. The VLM is asked anew only when no cell of
-        the region (dilated as module c does) is reachable any more: asking again at every
-        cut cost four calls a step in rooms whose furniture is discovered on the way."""
-        if target.region is None:
-            return None
-        destination = self.destination(target.region, free, observation)
-        if destination is None or np.allclose(destination, target.points[0]):
-            return None
-        trace.event("new_destination", f"the way to the destination of {target.label} is cut; "
-                    "module c picked another cell of the same region", "INFO")
-        return dataclasses.replace(target, points=destination[None, :])
 
     def _view_candidates(self, frame: Observation, direction: str, first: int):
         """One view's regions numbered from ``first``, their projections, the ids offered

@@ -37,10 +37,6 @@ class ExplorationTarget:
     reach: float
     label: str
     reason: str
-    region: np.ndarray | None = None
-    """The world points of the region the target was chosen from (an accepted EffiNav
-    region), when a new destination may be picked from them once ``points`` turn out to be
-    unreachable (see :meth:`ExploringAgent.retarget`); None for a frontier cell."""
 
 
 @dataclass
@@ -145,8 +141,6 @@ class ExploringAgent(Agent):
         self._frontiers: list = []
         self._explore_reason = ""
         self._steps_on_target = 0
-        self._exploring: ExplorationTarget | None = None
-        """The exploration target being driven to (None before the first)."""
         self._idle = 0
         self._squeeze_steps = 0
         self._last_detect = -10**9
@@ -317,14 +311,8 @@ class ExploringAgent(Agent):
                     break
                 nav.set_target(target.points, target.reach, target.label)
                 self._explore_reason = target.reason
-                self._exploring = target
             keep = False
             status = nav.step(self.map, free, pose, observation.collided, trace)
-            if status.state == "no_path" and self._exploring is not None and (
-                    target := self.retarget(self._exploring, observation, free, trace)):
-                nav.set_target(target.points, target.reach, target.label)
-                self._exploring = target
-                status = nav.step(self.map, free, pose, observation.collided, trace)
             if status.action is not None:
                 self._idle = 0
                 self._steps_on_target += 1
@@ -347,13 +335,6 @@ class ExploringAgent(Agent):
                            trace: StepTrace) -> ExplorationTarget | None:
         """Where to explore next; None when there is nowhere. The base rule: nearest frontier."""
         return self.nearest_frontier_target(observation, free, trace)
-
-    def retarget(self, target: ExplorationTarget, observation: Observation, free: np.ndarray,
-                 trace: StepTrace) -> ExplorationTarget | None:
-        """``target`` has become unreachable (a newly seen obstacle cut every path):
-        another destination serving the same choice, or None to choose anew. The base rule
-        has none: a frontier cell is simply replaced by the next nearest frontier."""
-        return None
 
     def nearest_frontier_target(self, observation, free, trace) -> ExplorationTarget | None:
         """The frontier nearest by path, ignoring frontier cells the agent already stands
