@@ -37,7 +37,10 @@ def wait_for_steps(run: subprocess.Popen, out: Path) -> int:
     while time.monotonic() < deadline:
         assert run.poll() is None, f"the run ended early: {run.communicate()}"
         if out.exists() and out.stat().st_size > 0:
-            steps = len(Recording(out, content=["/camera/rgb"]).steps())
+            try:
+                steps = len(Recording(out, content=["/camera/rgb"]).steps())
+            except ValueError:  # caught between the file's creation and its first chunk
+                steps = 0
             if steps >= MIN_STEPS:
                 return steps
         time.sleep(0.2)
