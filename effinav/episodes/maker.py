@@ -63,6 +63,10 @@ class _Target:
     nearest: np.ndarray
 
 
+START_DRAWS = 30
+"""Draws (category and start) tried per episode when the goal must be hidden from the start."""
+
+
 def make_episodes(
     houses: Iterable[tuple[str, House]],
     per_house: int,
@@ -117,10 +121,6 @@ def make_episodes(
                     episodes.append(episode)
                     break
     return episodes
-
-
-START_DRAWS = 30
-"""Draws (category and start) tried per episode when the goal must be hidden from the start."""
 
 
 def make_episodes_for_generated(

@@ -35,12 +35,12 @@ VISIBILITY_WIDTH = 160
 
 
 class HouseRenders:
-    """Renderers of one house, one per image width, sharing a scene built on first use."""
+    """Renderers of one house, one per image size, sharing a scene built on first use."""
 
     def __init__(self, house: House) -> None:
         self.house = house
         self._scene = None
-        self._renderers: dict[int, object] = {}
+        self._renderers: dict[tuple[int, int], object] = {}
 
     def renderer(self, config: SimConfig):
         from effinav.sim.render import Renderer
