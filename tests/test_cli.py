@@ -79,6 +79,18 @@ def test_episodes_make_info_and_run_stored_episode(tmp_path):
     assert json.loads(result.stdout)["episode_id"] == "1"
 
 
+def test_episodes_make_hidden_start_marks_every_episode(tmp_path):
+    """The flag reaches the maker from the command line and survives the Habitat file."""
+    from effinav.episodes import read_episodes
+
+    path = tmp_path / "hidden.json.gz"
+    made = effinav("episodes", "make", "--generated", "2", "--per-house", "2", "--seed", "5",
+                   "--hidden-start", "--out", str(path))
+    assert made.returncode == 0, made.stderr
+    episodes = read_episodes(path)
+    assert episodes and all(e.info["goal_hidden_from_start"] is True for e in episodes)
+
+
 def test_habitat_info_reads_real_val_mini():
     split = shared_path("habitat", "objectnav_hm3d_v2_val_mini", "val_mini.json.gz")
     info = json.loads(effinav("episodes", "info", str(split), "--json").stdout)
