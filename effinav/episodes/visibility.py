@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 
+from effinav.perception.gt_detector import GroundTruthDetector
 from effinav.sim.config import SimConfig
 from effinav.sim.house import House, HouseObject
 from effinav.sim.navgrid import NavGrid
@@ -93,12 +94,10 @@ class StartSpinCheck:
     def __init__(self, renders: HouseRenders, config: SimConfig | None = None) -> None:
         self.renders = renders
         self.config = config or SimConfig()
+        self.detector = GroundTruthDetector()
 
     def __call__(self, pose: Pose, category: str) -> bool:
-        from effinav.perception.gt_detector import GroundTruthDetector
-
         renderer = self.renders.renderer(self.config)
-        detector = GroundTruthDetector()
         for k in range(SPIN_VIEWS):
             view = Pose(pose.x, pose.y, pose.yaw + 2 * math.pi * k / SPIN_VIEWS)
             frame = renderer.render(view)
@@ -108,6 +107,6 @@ class StartSpinCheck:
                 camera_pitch=math.radians(self.config.camera_pitch_deg),
                 semantic=frame.semantic, instance=frame.instance,
             )
-            if detector.detect(observation, category):
+            if self.detector.detect(observation, category):
                 return True
         return False
