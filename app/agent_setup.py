@@ -33,7 +33,7 @@ def add_agent_args(parser: argparse.ArgumentParser, default: str = "frontier") -
 
 def build_agent(args: argparse.Namespace, config: RunConfig, room_lookup=None,
                 has_ground_truth: bool = True) -> Agent:
-    """``room_lookup(x, y) -> room type`` is simulator ground truth, given only to the oracle
+    """``room_lookup(x, y) -> RoomAt`` is simulator ground truth, given only to the oracle
     stand-in VLM; ``has_ground_truth`` says whether observations carry the simulator's
     semantic images (False for real cameras and recordings)."""
     if args.agent == "random":

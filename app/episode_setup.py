@@ -22,6 +22,7 @@ from effinav.episodes.scenes import generated_scene_id, procthor_scene_id, resol
 from effinav.settings import RunConfig
 from effinav.sim.categories import canonical_category
 from effinav.sim.house import House
+from effinav.vlm.oracle import RoomLookup, house_room_lookup
 
 SIM_ENVS = ("sim", "procthor")
 ENVS = (*SIM_ENVS, "habitat", "kinect-playback")
@@ -68,15 +69,10 @@ class EpisodeSetup:
     """Simulated observations carry semantic images (the gt detector and the oracle read
     them); real-data setups (app.real_setup.RealSetup) say False."""
 
-    def room_lookup(self, x: float, y: float) -> str | None:
-        """Ground truth for the oracle stand-in: the room type at (x, y); None without a
-        house."""
-        from effinav.envs.sim_env import room_at
-
-        if self.house is None:
-            return None
-        room = room_at(self.house, x, y)
-        return room.room_type if room is not None else None
+    @property
+    def room_lookup(self) -> RoomLookup | None:
+        """Ground truth for the oracle stand-in: the room at (x, y); None without a house."""
+        return None if self.house is None else house_room_lookup(self.house)
 
     @property
     def recording_name(self) -> str:

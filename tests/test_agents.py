@@ -13,12 +13,12 @@ import numpy as np
 from app.runner import run_episode
 from effinav.agents.effinav_agent import EffiNavAgent
 from effinav.agents.frontier import FrontierAgent
-from effinav.envs.sim_env import SimEnv, room_at
+from effinav.envs.sim_env import SimEnv
 from effinav.episodes import make_episodes
 from effinav.perception.gt_detector import GroundTruthDetector
 from effinav.sim.house import Box, HouseObject
 from effinav.types import Pose
-from effinav.vlm.oracle import OracleVLM
+from effinav.vlm.oracle import OracleVLM, house_room_lookup
 from effinav.vlm.replay import ReplayVLM
 from tests.sim_fixtures import box_room
 
@@ -48,7 +48,7 @@ def run(agent, house, episode, max_steps=400, traces=None):
 
 
 def oracle_for(house):
-    return OracleVLM(room_lookup=lambda x, y: getattr(room_at(house, x, y), "room_type", None))
+    return OracleVLM(room_lookup=house_room_lookup(house))
 
 
 def test_frontier_agent_finds_the_bed():

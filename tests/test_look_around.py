@@ -9,11 +9,11 @@ from __future__ import annotations
 import numpy as np
 
 from effinav.agents.effinav_agent import EffiNavAgent, EffiNavConfig
-from effinav.envs.sim_env import SimEnv, room_at
+from effinav.envs.sim_env import SimEnv
 from effinav.perception.gt_detector import GroundTruthDetector
 from effinav.sim.config import SimConfig
 from effinav.types import Pose
-from effinav.vlm.oracle import OracleVLM
+from effinav.vlm.oracle import OracleVLM, house_room_lookup
 from tests.sim_fixtures import two_room_house
 
 
@@ -22,7 +22,7 @@ def first_decision(effinav: EffiNavConfig):
     kitchen is behind); step the agent until it first decides where to explore."""
     house = two_room_house()
     env = SimEnv(house, SimConfig(width=160, height=120))
-    oracle = OracleVLM(room_lookup=lambda x, y: getattr(room_at(house, x, y), "room_type", None))
+    oracle = OracleVLM(room_lookup=house_room_lookup(house))
     agent = EffiNavAgent(oracle, GroundTruthDetector(), effinav=effinav)
     agent.reset("refrigerator")
     observation = env.reset_to(Pose(1.0, 2.0, np.pi))

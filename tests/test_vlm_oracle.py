@@ -27,7 +27,7 @@ from effinav.vlm import (
     parse_choice,
     parse_yes_no,
 )
-from effinav.vlm.oracle import OracleContext, OracleVLM
+from effinav.vlm.oracle import OracleContext, OracleVLM, RoomAt, house_room_lookup
 
 
 def split_view_house() -> House:
@@ -121,8 +121,8 @@ def synthetic_context(goal: str, **kw) -> OracleContext:
     return OracleContext(goal, obs, regions, projected, **kw)
 
 
-def kitchen_or_bedroom(x: float, y: float) -> str:
-    return "kitchen" if x < 0 else "bedroom"
+def kitchen_or_bedroom(x: float, y: float) -> RoomAt:
+    return RoomAt("kitchen", 0) if x < 0 else RoomAt("bedroom", 1)
 
 
 def test_room_priors_decide_when_nothing_is_visible():
@@ -204,8 +204,8 @@ def test_a_goal_in_another_view_wins_and_numbers_run_across_views(scene):
 def test_the_room_the_robot_has_looked_around_counts_less():
     """Pillows: bedroom 0.8, living room 0.5. Standing in the bedroom (and having looked
     around it), the way into the living room wins; standing in the living room, the bedroom."""
-    def lookup(x: float, y: float) -> str:
-        return "living room" if x < 0 else "bedroom"
+    def lookup(x: float, y: float) -> RoomAt:
+        return RoomAt("living room", 0) if x < 0 else RoomAt("bedroom", 1)
 
     image = np.zeros((40, 80, 3), np.uint8)
     in_bedroom = synthetic_context("pillow", room_lookup=lookup)
@@ -213,3 +213,35 @@ def test_the_room_the_robot_has_looked_around_counts_less():
     obs = dataclasses.replace(in_bedroom.observation, pose=Pose(-0.5, 0.0, 0.0))
     in_living_room = dataclasses.replace(in_bedroom, observation=obs)
     assert ask_ego(OracleVLM(), in_living_room, image).parsed == 2
+
+
+def test_the_bedroom_next_door_is_not_the_one_looked_around():
+    """Standing in one bedroom, the way into another bedroom beats the living room for a
+    pillow: the discount is for the room the robot stands in, not for every room of its type."""
+    def lookup(x: float, y: float) -> RoomAt:
+        if x < 0:
+            return RoomAt("living room", 0)
+        return RoomAt("bedroom", 1) if y < 0.5 else RoomAt("bedroom", 2)
+
+    image = np.zeros((40, 80, 3), np.uint8)
+    context = synthetic_context("pillow", room_lookup=lookup)
+    obs = dataclasses.replace(context.observation, pose=Pose(0.5, 0.0, 0.0))
+    next_door = dataclasses.replace(context, observation=obs)
+    exchange = ask_ego(OracleVLM(), next_door, image)
+    assert exchange.parsed == 2
+    assert "bedroom" in exchange.raw_answer
+
+
+def test_the_house_lookup_tells_rooms_of_one_type_apart():
+    """The ground truth the app gives the oracle: each room by type and id (house 0 has two
+    bedrooms), None outside the house."""
+    from effinav.sim.procedural import generate_house
+
+    house = generate_house(0, num_rooms=8)
+    lookup = house_room_lookup(house)
+    found = [lookup(*np.mean(room.polygon, axis=0)) for room in house.rooms]
+    assert found == [RoomAt(room.room_type, room.room_id) for room in house.rooms]
+    bedrooms = {r.room_id for r in found if r.room_type == "bedroom"}
+    assert len(bedrooms) == 2
+    far = np.max([room.polygon.max(axis=0) for room in house.rooms], axis=0) + 5.0
+    assert lookup(*far) is None

@@ -33,8 +33,9 @@ How it decides
     the prior P(goal | room type) of the room it leads into (ground truth from ``room_lookup``
     when the simulator gives one, else guessed from the objects visible around it), objects
     that usually stand near the goal, and the share of its projection outside explored space.
-    The room and object hints count less for a region leading into the kind of room the robot
-    stands in (it has just looked around there). Several images (a look-around) are one
+    The room and object hints count less for a region leading into the room the robot
+    stands in (it has just looked around there; another room of the same type, the bedroom
+    next door, counts in full). Several images (a look-around) are one
     question: ``more_views`` carries their regions. The best score wins, ties going to the
     larger region. *Global check* says yes unless the painted region lies mostly inside
     explored space (and the goal is not visible there).
@@ -61,6 +62,7 @@ from effinav.sim.categories import (
     likely_rooms,
     room_type,
 )
+from effinav.sim.house import House
 from effinav.trace import MapLayers
 from effinav.types import Observation
 from effinav.vlm.base import VLM, VLMError
@@ -86,9 +88,9 @@ not a way on. Only known with ``room_lookup`` (ground truth)."""
 OUTSIDE_SHARE = 0.3
 """A region with fewer than this share of its projected points inside a room is outside."""
 SAME_ROOM_DISCOUNT = 0.3
-"""Factor on the hints (room prior, companions) of a region that leads into the kind of room
-the robot stands in: it has looked around this room without seeing the goal, so a VLM would
-look elsewhere first."""
+"""Factor on the hints (room prior, companions) of a region that leads back into the room the
+robot stands in: it has looked around this room without seeing the goal, so a VLM would look
+elsewhere first. Only known with ``room_lookup``, which tells rooms apart."""
 ROOM_SAMPLES = 32
 """Projected points per region sent to ``room_lookup``."""
 LIKELY_PRIOR = 0.5
@@ -98,6 +100,30 @@ NEW_SHARE = 0.5
 
 _CHECK_PROMPT = re.compile(r"yes or no|top-down|colou?red area", re.IGNORECASE)
 _DETECT_PROMPT = re.compile(r"bbox", re.IGNORECASE)
+
+
+@dataclass(frozen=True)
+class RoomAt:
+    """A room of the house as ground truth names it: its type, and which room of the house it
+    is (a house has several bedrooms; the robot looking around one has not seen the next)."""
+
+    room_type: str
+    room_id: int
+
+
+RoomLookup = Callable[[float, float], RoomAt | None]
+"""Ground truth: the room at a world (x, y), None outside every room."""
+
+
+def house_room_lookup(house: House) -> RoomLookup:
+    """The ground-truth :data:`RoomLookup` of a built-in simulator house."""
+    from effinav.envs.sim_env import room_at
+
+    def lookup(x: float, y: float) -> RoomAt | None:
+        room = room_at(house, x, y)
+        return None if room is None else RoomAt(room.room_type, room.room_id)
+
+    return lookup
 
 
 @dataclass
@@ -118,10 +144,10 @@ class OracleContext:
     """The region ids the ego image numbers 1..K, in that order; None: all, as numbered."""
     checking: int | None = None
     """For the global check: the id of the region painted in the check image."""
-    room_lookup: Callable[[float, float], str | None] | None = None
-    """Ground truth: the room type at a world (x, y), None outside every room. Only a
-    simulator knows it (for SimEnv: ``room_at(env.house, x, y)``'s ``room_type``); without it
-    the room a region leads into is guessed from the objects around it."""
+    room_lookup: RoomLookup | None = None
+    """Ground truth: the room at a world (x, y), None outside every room. Only a simulator
+    knows it (for SimEnv: the type and id of ``room_at(env.house, x, y)``); without it the
+    room type a region leads into is guessed from the objects around it."""
     more_views: list[tuple[Observation, CandidateRegions]] = field(default_factory=list)
     """Further views the same question shows (a look-around: left, behind, right), each
     with its regions; region ids are unique across all views (``projected`` holds them all)."""
@@ -157,12 +183,13 @@ class _Evidence:
     goal_visible: bool
     companions: list[str]
     room: str | None
+    """The room type the region leads into."""
     prior: float
     novelty: float
     outside: bool = False
     """The region shows the outside of the house (through a window): no way on."""
     same_room: bool = False
-    """The region leads into the kind of room the robot stands in."""
+    """The region leads back into the room the robot stands in."""
 
     @property
     def score(self) -> float:
@@ -183,11 +210,11 @@ class OracleVLM(VLM):
     """Its answers come from simulator ground truth, not from a model."""
 
     def __init__(self, error_rate: float = 0.0, seed: int = 0,
-                 room_lookup: Callable[[float, float], str | None] | None = None) -> None:
+                 room_lookup: RoomLookup | None = None) -> None:
         super().__init__(timeout_s=None, max_retries=0)
         self.room_lookup = room_lookup
-        """Ground-truth room type at (x, y) from the simulator, used when a context gives
-        none (the app sets it from the house; the agent never sees the house)."""
+        """Ground-truth room at (x, y) from the simulator, used when a context gives none
+        (the app sets it from the house; the agent never sees the house)."""
         if not 0.0 <= error_rate <= 1.0:
             raise ValueError(f"oracle error_rate must be in [0, 1], got {error_rate}")
         self.error_rate = error_rate
@@ -282,13 +309,15 @@ class OracleVLM(VLM):
         companions = [c for c in co_occurring(goal) if c in visible]
         points = np.asarray(context.projected.get(region, ()), dtype=np.float64).reshape(-1, 2)
         lookup = context.room_lookup or self.room_lookup
-        room = _room_of(points, lookup) if lookup else None
+        leads_into = _room_of(points, lookup) if lookup else None
         outside = lookup is not None and _inside_share(points, lookup) < OUTSIDE_SHARE
-        if room is None:
+        here = lookup(*context.observation.pose.xy) if lookup else None
+        same_room = leads_into is not None and leads_into == here
+        if leads_into is not None:
+            room = room_type(leads_into.room_type)
+        else:
             room = _room_from_objects(visible)
         prior = dict(likely_rooms(goal)).get(room, 0.0) if room else 0.0
-        here = lookup(*context.observation.pose.xy) if lookup else None
-        same_room = room is not None and here is not None and room_type(here) == room
         area = int(np.count_nonzero(regions.labels == region))
         return _Evidence(region, area, goal in visible, companions, room, prior,
                          _novelty(points, context.map, depth), outside, same_room)
@@ -317,17 +346,17 @@ def _visible_categories(semantic: np.ndarray, where) -> set[str]:
     return {CATEGORIES[i] for i in np.flatnonzero(counts >= least)}
 
 
-def _room_of(points: np.ndarray, lookup: Callable[[float, float], str | None]) -> str | None:
-    """The most common room type under (a sample of) the points, None if none is in a room."""
+def _room_of(points: np.ndarray, lookup: RoomLookup) -> RoomAt | None:
+    """The room most of (a sample of) the points lie in, None if none is in a room."""
     if len(points) == 0:
         return None
     picks = np.linspace(0, len(points) - 1, min(len(points), ROOM_SAMPLES)).astype(int)
     rooms = [lookup(float(x), float(y)) for x, y in points[picks]]
-    counts = Counter(room_type(r) for r in rooms if r)
+    counts = Counter(r for r in rooms if r is not None)
     return counts.most_common(1)[0][0] if counts else None
 
 
-def _inside_share(points: np.ndarray, lookup: Callable[[float, float], str | None]) -> float:
+def _inside_share(points: np.ndarray, lookup: RoomLookup) -> float:
     """Share of (a sample of) the points that lie in some room."""
     if len(points) == 0:
         return 0.0
