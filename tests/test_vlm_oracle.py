@@ -245,3 +245,34 @@ def test_the_house_lookup_tells_rooms_of_one_type_apart():
     assert len(bedrooms) == 2
     far = np.max([room.polygon.max(axis=0) for room in house.rooms], axis=0) + 5.0
     assert lookup(*far) is None
+
+
+def test_a_wall_the_map_already_holds_is_no_way_on():
+    """Region 1 ends on a wall 3 m away, region 2 shows no return (open). Before the wall is
+    on the map both open onto new space (the larger, 1, wins); once the map holds it, a VLM
+    sees a bare wall: region 2 is chosen and the check turns the wall down, saying why."""
+    from effinav.mapping.projection import observation_camera_to_world, pixel_points_world
+
+    context = synthetic_context("bed")
+    obs = context.observation
+    h, w = obs.depth.shape
+    obs.depth[:, : w // 2] = 3.0
+    spec = GridSpec(-10.0, -10.0, 0.05, 400, 400)
+    nothing = np.zeros((400, 400), bool)
+    image = np.zeros((h, w, 3), np.uint8)
+    unmapped = dataclasses.replace(context, map=MapLayers(spec, nothing, nothing, nothing))
+    assert ask_ego(OracleVLM(), unmapped, image).parsed == 1
+
+    rows, cols = np.nonzero(context.regions.labels == 1)
+    points = pixel_points_world(obs.depth[rows, cols], rows, cols, obs.intrinsics,
+                                observation_camera_to_world(obs))
+    wall = nothing.copy()
+    wall[spec.to_cell(points[:, 0], points[:, 1])] = True
+    mapped = dataclasses.replace(context, map=MapLayers(spec, wall, nothing, nothing))
+    assert ask_ego(OracleVLM(), mapped, image).parsed == 2
+    oracle = OracleVLM()
+    oracle.observe(dataclasses.replace(mapped, checking=1))
+    verdict = ask_yes_no(oracle, [image], "bed")
+    assert verdict.parsed is False and "wall" in verdict.raw_answer
+    oracle.observe(dataclasses.replace(mapped, checking=2))
+    assert ask_yes_no(oracle, [image], "bed").parsed is True

@@ -5,7 +5,7 @@ where no model is available: in tests, CI and quick simulator runs. It answers t
 prompts a real VLM gets, in the same free-text style, but its judgement comes from
 ground truth plus the common-sense priors of :mod:`effinav.sim.categories`, not from the
 pixels it is sent. It never reads where the goal is: only what is visible in the image
-(the semantic labels), the room types a region leads into, and the agent's own map.
+(the semantic labels and the depth), the rooms a region leads into, and the agent's own map.
 Its numbers say how well the decision loop works with a sensible decision maker, never how
 well a VLM would do.
 
@@ -32,13 +32,16 @@ How it decides
     *Ego select* scores each offered region: the goal visible in or just around it (decisive),
     the prior P(goal | room type) of the room it leads into (ground truth from ``room_lookup``
     when the simulator gives one, else guessed from the objects visible around it), objects
-    that usually stand near the goal, and the share of its projection outside explored space.
+    that usually stand near the goal, and how much new space it opens onto: the share of its
+    projection outside explored space, times the share of its pixels that show open space
+    rather than a wall the robot's map already holds.
     The room and object hints count less for a region leading into the room the robot
     stands in (it has just looked around there; another room of the same type, the bedroom
     next door, counts in full). Several images (a look-around) are one
     question: ``more_views`` carries their regions. The best score wins, ties going to the
-    larger region. *Global check* says yes unless the painted region lies mostly inside
-    explored space (and the goal is not visible there).
+    larger region. *Global check* says yes unless the painted region opens onto little new
+    space: it lies mostly inside explored space, or it is mostly a wall (and the goal is not
+    visible there).
     With ``error_rate`` p, each image question is answered wrongly with probability p: another
     region picked at random, or the verdict flipped (seeded, so runs repeat).
 """
@@ -53,6 +56,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from effinav.mapping.projection import observation_camera_to_world, pixel_points_world
 from effinav.perception.candidates import CandidateRegions, depth_at, explored_depth
 from effinav.sim.categories import (
     CATEGORIES,
@@ -75,7 +79,7 @@ COMPANION_WEIGHT = 1.5
 """Per visible object that usually stands near the goal (at most MAX_COMPANIONS count)."""
 MAX_COMPANIONS = 2
 NOVELTY_WEIGHT = 2.0
-"""Times the share of the region's projection that is not deep inside explored space."""
+"""Times the region's new space (:attr:`_Evidence.new_space`)."""
 REVISIT_DEPTH_M = 0.5
 """A projected point deeper than this inside the explored area is a revisit."""
 MIN_PIXEL_FRACTION = 0.0005
@@ -96,7 +100,9 @@ ROOM_SAMPLES = 32
 LIKELY_PRIOR = 0.5
 """A room type with at least this P(goal | room) is worth saying so in the answer."""
 NEW_SHARE = 0.5
-"""A region with at least this share of its projection new leads to unexplored space."""
+"""A region with at least this much new space leads to unexplored space."""
+OPEN_SAMPLES = 2000
+"""Pixels per region looked at for :func:`_open_share`."""
 
 _CHECK_PROMPT = re.compile(r"yes or no|top-down|colou?red area", re.IGNORECASE)
 _DETECT_PROMPT = re.compile(r"bbox", re.IGNORECASE)
@@ -186,10 +192,18 @@ class _Evidence:
     """The room type the region leads into."""
     prior: float
     novelty: float
+    """Share of its projection not deep inside explored space."""
+    open_share: float = 1.0
+    """Share of its pixels that show open space (see :func:`_open_share`)."""
     outside: bool = False
     """The region shows the outside of the house (through a window): no way on."""
     same_room: bool = False
     """The region leads back into the room the robot stands in."""
+
+    @property
+    def new_space(self) -> float:
+        """How much unexplored space the region opens onto, 0..1: open and not yet seen."""
+        return self.novelty * self.open_share
 
     @property
     def score(self) -> float:
@@ -197,7 +211,7 @@ class _Evidence:
                  + COMPANION_WEIGHT * min(len(self.companions), MAX_COMPANIONS))
         if self.same_room:
             hints *= SAME_ROOM_DISCOUNT
-        return (GOAL_WEIGHT * self.goal_visible + hints + NOVELTY_WEIGHT * self.novelty
+        return (GOAL_WEIGHT * self.goal_visible + hints + NOVELTY_WEIGHT * self.new_space
                 - OUTSIDE_PENALTY * self.outside)
 
 
@@ -273,7 +287,7 @@ class OracleVLM(VLM):
                 f"{context.all_ids})"
             )
         evidence = self._evidence(context, region, _map_depth(context.map))
-        good = (evidence.goal_visible or evidence.novelty >= NEW_SHARE) and not evidence.outside
+        good = (evidence.goal_visible or evidence.new_space >= NEW_SHARE) and not evidence.outside
         if erred:
             good = not good
         return _check_text(evidence, good, _display(context.goal)), "yes" if good else "no"
@@ -318,9 +332,11 @@ class OracleVLM(VLM):
         else:
             room = _room_from_objects(visible)
         prior = dict(likely_rooms(goal)).get(room, 0.0) if room else 0.0
-        area = int(np.count_nonzero(regions.labels == region))
-        return _Evidence(region, area, goal in visible, companions, room, prior,
-                         _novelty(points, context.map, depth), outside, same_room)
+        inside = regions.labels == region
+        return _Evidence(region, int(np.count_nonzero(inside)), goal in visible, companions,
+                         room, prior, _novelty(points, context.map, depth),
+                         _open_share(observation, inside, context.map),
+                         outside, same_room)
 
 
 def _around(regions: CandidateRegions, region: int) -> tuple[tuple[slice, slice], np.ndarray]:
@@ -391,6 +407,35 @@ def _novelty(points: np.ndarray, map_layers: MapLayers | None,
     return float(np.mean(depth_at(depth, map_layers.spec, points) <= REVISIT_DEPTH_M))
 
 
+def _open_share(observation: Observation, inside: np.ndarray,
+                map_layers: MapLayers | None) -> float:
+    """Share of a region's pixels (``inside``, a sample of them) that show open space: no
+    depth return, or a surface the map does not yet hold as an obstacle (within one cell).
+
+    In a small room the regions lie beyond 3.5 or 2.5 m and are often the room's own far
+    wall, which the map already holds; a VLM sees a bare wall, no way on, while the region's
+    projection, at the threshold along the ray, sits at the edge of explored space and would
+    count as new. A wall beyond the map's range (seen through a doorway 5 m away) is not
+    mapped yet, and counts as open. All pixels count as open without a map."""
+    rows, cols = np.nonzero(inside)
+    if rows.size == 0:
+        return 0.0
+    if map_layers is None:
+        return 1.0
+    picks = np.linspace(0, rows.size - 1, min(rows.size, OPEN_SAMPLES)).astype(int)
+    rows, cols = rows[picks], cols[picks]
+    depth = observation.depth[rows, cols].astype(np.float64)
+    valid = np.isfinite(depth) & (depth > 0)
+    points = pixel_points_world(depth[valid], rows[valid], cols[valid],
+                                observation.intrinsics, observation_camera_to_world(observation))
+    spec = map_layers.spec
+    cell_rows, cell_cols = spec.to_cell(points[:, 0], points[:, 1])
+    on_map = spec.contains(cell_rows, cell_cols)
+    walls = cv2.dilate(map_layers.obstacle.astype(np.uint8), np.ones((3, 3), np.uint8))
+    closed = np.count_nonzero(walls[cell_rows[on_map], cell_cols[on_map]])
+    return 1.0 - closed / rows.size
+
+
 def _display(category: str) -> str:
     return canonical_category(category).replace("_", " ")
 
@@ -404,7 +449,7 @@ def _select_text(e: _Evidence, k: int, goal: str) -> str:
     if e.room:
         likely = f", where a {goal} is often found," if e.prior >= LIKELY_PRIOR else ""
         clauses.append(f"leads into what looks like a {e.room}{likely}")
-    if e.novelty >= NEW_SHARE:
+    if e.new_space >= NEW_SHARE:
         clauses.append("opens onto space the robot has not explored yet")
     companion = f"a {e.companions[0]}, which is usually near a {goal}" if e.companions else ""
     if clauses:
@@ -422,6 +467,9 @@ def _check_text(e: _Evidence, good: bool, goal: str) -> str:
     if not good and e.outside:
         return ("No. The green area lies outside the walls of the house, beyond a window; "
                 f"the {goal} cannot be reached that way.")
+    if not good and e.open_share < NEW_SHARE:
+        return ("No. The green area ends at a wall the robot has already seen; it does not "
+                f"lead on to new space where the {goal} could be.")
     if not good:
         return ("No. The green area lies mostly inside space the robot has already explored, "
                 f"so going there would only revisit it instead of finding the {goal}.")
