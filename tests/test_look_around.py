@@ -66,7 +66,12 @@ def test_spins_again_only_away_from_earlier_spins():
         if spacing == 0.0:
             assert len(spots) == 1 and not looks
             continue
-        assert len(spots) >= 2 and len(looks) == 12 * (len(spots) - 1)
+        assert len(spots) >= 2
+        cut_short = 12 * (len(spots) - 1) - len(looks)
+        assert 0 <= cut_short < 12  # 12 turns a spin; only the last may stop early ...
+        if cut_short:  # ... when it sees the goal: the step after its last turn approaches
+            last_turn = max(i for i, t in enumerate(traces) if t.mode == "spin")
+            assert traces[last_turn + 1].mode == "approach"
         for i, spot in enumerate(spots[1:], start=1):
             assert min(np.hypot(*(spot - earlier)) for earlier in spots[:i]) >= spacing
 
