@@ -52,6 +52,7 @@ import re
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import cv2
 import numpy as np
@@ -268,8 +269,8 @@ class OracleVLM(VLM):
         if not options:
             raise VLMError("the oracle stand-in was asked to choose an area, but the context "
                            "offers none")
-        depth = _map_depth(context.map)
-        evidence = [self._evidence(context, region, depth) for region in options]
+        facts = _map_facts(context.map)
+        evidence = [self._evidence(context, region, facts) for region in options]
         best = max(evidence, key=lambda e: (e.score, e.area))
         others = [e for e in evidence if e is not best]
         if erred and others:
@@ -286,7 +287,7 @@ class OracleVLM(VLM):
                 f"is {region!r}; set it to the id of the region painted green (one of "
                 f"{context.all_ids})"
             )
-        evidence = self._evidence(context, region, _map_depth(context.map))
+        evidence = self._evidence(context, region, _map_facts(context.map))
         good = (evidence.goal_visible or evidence.new_space >= NEW_SHARE) and not evidence.outside
         if erred:
             good = not good
@@ -316,7 +317,7 @@ class OracleVLM(VLM):
 
     # -- evidence -------------------------------------------------------------------------
     def _evidence(self, context: OracleContext, region: int,
-                  depth: np.ndarray | None) -> _Evidence:
+                  facts: _MapFacts | None) -> _Evidence:
         goal = canonical_category(context.goal)
         observation, regions = context.view_of(region)
         visible = _visible_categories(observation.semantic, _around(regions, region))
@@ -334,8 +335,8 @@ class OracleVLM(VLM):
         prior = dict(likely_rooms(goal)).get(room, 0.0) if room else 0.0
         inside = regions.labels == region
         return _Evidence(region, int(np.count_nonzero(inside)), goal in visible, companions,
-                         room, prior, _novelty(points, context.map, depth),
-                         _open_share(observation, inside, context.map),
+                         room, prior, _novelty(points, context.map, facts),
+                         _open_share(observation, inside, context.map, facts),
                          outside, same_room)
 
 
@@ -389,28 +390,39 @@ def _room_from_objects(visible: set[str]) -> str | None:
     return scores.most_common(1)[0][0] if scores else None
 
 
-def _map_depth(map_layers: MapLayers | None) -> np.ndarray | None:
-    """The explored depth of the map (once per question), None without a map."""
+class _MapFacts(NamedTuple):
+    """What every region of one question reads off the agent's map, computed once."""
+
+    depth: np.ndarray
+    """:func:`explored_depth` of the explored layer."""
+    walls: np.ndarray
+    """bool, the obstacle cells grown by one cell (8-neighbourhood)."""
+
+
+def _map_facts(map_layers: MapLayers | None) -> _MapFacts | None:
+    """The :class:`_MapFacts` of the map (once per question), None without a map."""
     if map_layers is None:
         return None
-    return explored_depth(map_layers.explored, map_layers.spec.resolution)
+    walls = cv2.dilate(map_layers.obstacle.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+    return _MapFacts(explored_depth(map_layers.explored, map_layers.spec.resolution), walls)
 
 
 def _novelty(points: np.ndarray, map_layers: MapLayers | None,
-             depth: np.ndarray | None) -> float:
+             facts: _MapFacts | None) -> float:
     """Share of the points not deeper than REVISIT_DEPTH_M inside the explored area, given
-    the map and its :func:`_map_depth` (all of them without a map; none without points)."""
-    if map_layers is None or depth is None:
+    the map and its :func:`_map_facts` (all of them without a map; none without points)."""
+    if map_layers is None or facts is None:
         return 1.0
     if len(points) == 0:
         return 0.0
-    return float(np.mean(depth_at(depth, map_layers.spec, points) <= REVISIT_DEPTH_M))
+    return float(np.mean(depth_at(facts.depth, map_layers.spec, points) <= REVISIT_DEPTH_M))
 
 
 def _open_share(observation: Observation, inside: np.ndarray,
-                map_layers: MapLayers | None) -> float:
+                map_layers: MapLayers | None, facts: _MapFacts | None) -> float:
     """Share of a region's pixels (``inside``, a sample of them) that show open space: no
-    depth return, or a surface the map does not yet hold as an obstacle (within one cell).
+    depth return, or a surface the map does not yet hold as an obstacle (within one cell,
+    ``facts.walls``).
 
     In a small room the regions lie beyond 3.5 or 2.5 m and are often the room's own far
     wall, which the map already holds; a VLM sees a bare wall, no way on, while the region's
@@ -420,7 +432,7 @@ def _open_share(observation: Observation, inside: np.ndarray,
     rows, cols = np.nonzero(inside)
     if rows.size == 0:
         return 0.0
-    if map_layers is None:
+    if map_layers is None or facts is None:
         return 1.0
     picks = np.linspace(0, rows.size - 1, min(rows.size, OPEN_SAMPLES)).astype(int)
     rows, cols = rows[picks], cols[picks]
@@ -431,8 +443,7 @@ def _open_share(observation: Observation, inside: np.ndarray,
     spec = map_layers.spec
     cell_rows, cell_cols = spec.to_cell(points[:, 0], points[:, 1])
     on_map = spec.contains(cell_rows, cell_cols)
-    walls = cv2.dilate(map_layers.obstacle.astype(np.uint8), np.ones((3, 3), np.uint8))
-    closed = np.count_nonzero(walls[cell_rows[on_map], cell_cols[on_map]])
+    closed = np.count_nonzero(facts.walls[cell_rows[on_map], cell_cols[on_map]])
     return 1.0 - closed / rows.size
 
 
