@@ -324,8 +324,9 @@ class OracleVLM(VLM):
         companions = [c for c in co_occurring(goal) if c in visible]
         points = np.asarray(context.projected.get(region, ()), dtype=np.float64).reshape(-1, 2)
         lookup = context.room_lookup or self.room_lookup
-        leads_into = _room_of(points, lookup) if lookup else None
-        outside = lookup is not None and _inside_share(points, lookup) < OUTSIDE_SHARE
+        rooms = _rooms_under(points, lookup) if lookup else []
+        leads_into = _room_of(rooms)
+        outside = lookup is not None and _inside_share(rooms) < OUTSIDE_SHARE
         here = lookup(*context.observation.pose.xy) if lookup else None
         same_room = leads_into is not None and leads_into == here
         if leads_into is not None:
@@ -363,22 +364,23 @@ def _visible_categories(semantic: np.ndarray, where) -> set[str]:
     return {CATEGORIES[i] for i in np.flatnonzero(counts >= least)}
 
 
-def _room_of(points: np.ndarray, lookup: RoomLookup) -> RoomAt | None:
-    """The room most of (a sample of) the points lie in, None if none is in a room."""
+def _rooms_under(points: np.ndarray, lookup: RoomLookup) -> list[RoomAt | None]:
+    """The room under each of (a sample of ROOM_SAMPLES of) the points, None outside."""
     if len(points) == 0:
-        return None
+        return []
     picks = np.linspace(0, len(points) - 1, min(len(points), ROOM_SAMPLES)).astype(int)
-    rooms = [lookup(float(x), float(y)) for x, y in points[picks]]
+    return [lookup(float(x), float(y)) for x, y in points[picks]]
+
+
+def _room_of(rooms: list[RoomAt | None]) -> RoomAt | None:
+    """The room most of the sampled points lie in, None if none is in a room."""
     counts = Counter(r for r in rooms if r is not None)
     return counts.most_common(1)[0][0] if counts else None
 
 
-def _inside_share(points: np.ndarray, lookup: RoomLookup) -> float:
-    """Share of (a sample of) the points that lie in some room."""
-    if len(points) == 0:
-        return 0.0
-    picks = np.linspace(0, len(points) - 1, min(len(points), ROOM_SAMPLES)).astype(int)
-    return float(np.mean([lookup(float(x), float(y)) is not None for x, y in points[picks]]))
+def _inside_share(rooms: list[RoomAt | None]) -> float:
+    """Share of the sampled points that lie in some room (0 without points)."""
+    return float(np.mean([r is not None for r in rooms])) if rooms else 0.0
 
 
 def _room_from_objects(visible: set[str]) -> str | None:
