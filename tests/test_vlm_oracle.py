@@ -276,3 +276,44 @@ def test_a_wall_the_map_already_holds_is_no_way_on():
     assert verdict.parsed is False and "wall" in verdict.raw_answer
     oracle.observe(dataclasses.replace(mapped, checking=2))
     assert ask_yes_no(oracle, [image], "bed").parsed is True
+
+
+def test_the_far_wall_of_an_unexplored_room_next_door_is_a_way_on():
+    """Facing -x from the bedroom, region 1 ends on a mapped wall 3 m away that stands in the
+    living room next door. While the living room around that wall is unexplored (the map
+    holds only the wall, seen through the doorway) the check says yes; once the map has
+    explored the living room up to the wall, the wall is no way on."""
+    from effinav.mapping.projection import observation_camera_to_world, pixel_points_world
+
+    def lookup(x: float, y: float) -> RoomAt | None:
+        if x >= -1.0:
+            return RoomAt("bedroom", 1)
+        return RoomAt("living room", 0) if x >= -3.2 else None
+
+    context = synthetic_context("bed", room_lookup=lookup)
+    obs = dataclasses.replace(context.observation, pose=Pose(0.0, 0.0, np.pi))
+    h, w = obs.depth.shape
+    obs.depth[:, : w // 2] = 3.0
+    rows, cols = np.nonzero(context.regions.labels == 1)
+    wall_points = pixel_points_world(obs.depth[rows, cols], rows, cols, obs.intrinsics,
+                                     observation_camera_to_world(obs))
+    assert np.allclose(wall_points[:, 0], -3.0, atol=0.01)
+    spec = GridSpec(-10.0, -10.0, 0.05, 400, 400)
+    wall = np.zeros((400, 400), bool)
+    wall[spec.to_cell(wall_points[:, 0], wall_points[:, 1])] = True
+    projected = {**context.projected, 1: wall_points[:, :2]}
+    image = np.zeros((h, w, 3), np.uint8)
+
+    def verdict(explored: np.ndarray):
+        mapped = dataclasses.replace(context, observation=obs, projected=projected, checking=1,
+                                     map=MapLayers(spec, wall, explored & ~wall, explored))
+        oracle = OracleVLM()
+        oracle.observe(mapped)
+        return ask_yes_no(oracle, [image], "bed")
+
+    assert verdict(wall.copy()).parsed is True
+    x, _ = spec.to_world(np.arange(400), np.arange(400))
+    living_room = np.zeros((400, 400), bool)
+    living_room[:, (x >= -3.2) & (x < 0.0)] = True
+    rejected = verdict(living_room | wall)
+    assert rejected.parsed is False and "wall" in rejected.raw_answer

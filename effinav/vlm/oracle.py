@@ -34,7 +34,8 @@ How it decides
     when the simulator gives one, else guessed from the objects visible around it), objects
     that usually stand near the goal, and how much new space it opens onto: the share of its
     projection outside explored space, times the share of its pixels that show open space
-    rather than a wall the robot's map already holds.
+    rather than a wall the robot's map already holds (the far wall of the next room, seen
+    through a doorway, does not close the way while that room is still unexplored).
     The room and object hints count less for a region leading into the room the robot
     stands in (it has just looked around there; another room of the same type, the bedroom
     next door, counts in full). Several images (a look-around) are one
@@ -104,6 +105,11 @@ NEW_SHARE = 0.5
 """A region with at least this much new space leads to unexplored space."""
 OPEN_SAMPLES = 2000
 """Pixels per region looked at for :func:`_open_share`."""
+NEAR_M = 1.0
+""":func:`_unexplored_near` looks this far (metres, in x and in y) around a region's points."""
+NEAR_GRID = 5
+"""... on a NEAR_GRID x NEAR_GRID grid of offsets around each of NEAR_POINTS points."""
+NEAR_POINTS = 8
 
 _CHECK_PROMPT = re.compile(r"yes or no|top-down|colou?red area", re.IGNORECASE)
 _DETECT_PROMPT = re.compile(r"bbox", re.IGNORECASE)
@@ -195,7 +201,9 @@ class _Evidence:
     novelty: float
     """Share of its projection not deep inside explored space."""
     open_share: float = 1.0
-    """Share of its pixels that show open space (see :func:`_open_share`)."""
+    """Share of its pixels that show open space (see :func:`_open_share`); for a region
+    leading into another room, at least the share of that room around it still unexplored
+    (see :func:`_unexplored_near`)."""
     outside: bool = False
     """The region shows the outside of the house (through a window): no way on."""
     same_room: bool = False
@@ -335,9 +343,12 @@ class OracleVLM(VLM):
             room = _room_from_objects(visible)
         prior = dict(likely_rooms(goal)).get(room, 0.0) if room else 0.0
         inside = regions.labels == region
+        open_share = _open_share(observation, inside, context.map, facts)
+        if leads_into is not None and here is not None and leads_into != here:
+            open_share = max(open_share,
+                             _unexplored_near(points, leads_into, lookup, context.map))
         return _Evidence(region, int(np.count_nonzero(inside)), goal in visible, companions,
-                         room, prior, _novelty(points, context.map, facts),
-                         _open_share(observation, inside, context.map, facts),
+                         room, prior, _novelty(points, context.map, facts), open_share,
                          outside, same_room)
 
 
@@ -447,6 +458,36 @@ def _open_share(observation: Observation, inside: np.ndarray,
     on_map = spec.contains(cell_rows, cell_cols)
     closed = np.count_nonzero(facts.walls[cell_rows[on_map], cell_cols[on_map]])
     return 1.0 - closed / rows.size
+
+
+def _unexplored_near(points: np.ndarray, room: RoomAt, lookup: RoomLookup,
+                     map_layers: MapLayers | None) -> float:
+    """Share of the floor of ``room`` within NEAR_M of the region's points (a sample of
+    them) that the map has not explored yet; 1 without a map, 0 when none of it is in
+    ``room``.
+
+    A region seen through a doorway often ends on the far wall of the next room, which the
+    map already holds when it is within range: its pixels are a mapped wall, yet the room
+    around that wall, beside the narrow cone seen through the doorway, is unexplored, and on
+    the top-down image a VLM sees the green area reach into white space. Once that room is
+    explored the same wall is no way on again."""
+    if map_layers is None:
+        return 1.0
+    if len(points) == 0:
+        return 0.0
+    offsets = np.linspace(-NEAR_M, NEAR_M, NEAR_GRID)
+    grid = np.stack(np.meshgrid(offsets, offsets), axis=-1).reshape(-1, 2)
+    picks = np.linspace(0, len(points) - 1, min(len(points), NEAR_POINTS)).astype(int)
+    near = (points[picks][:, None, :] + grid[None]).reshape(-1, 2)
+    near = near[[lookup(float(x), float(y)) == room for x, y in near]]
+    if len(near) == 0:
+        return 0.0
+    spec = map_layers.spec
+    rows, cols = spec.to_cell(near[:, 0], near[:, 1])
+    on_map = spec.contains(rows, cols)
+    seen = np.zeros(len(near), dtype=bool)
+    seen[on_map] = map_layers.explored[rows[on_map], cols[on_map]]
+    return float(np.mean(~seen))
 
 
 def _display(category: str) -> str:
