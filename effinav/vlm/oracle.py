@@ -106,10 +106,11 @@ NEW_SHARE = 0.5
 OPEN_SAMPLES = 2000
 """Pixels per region looked at for :func:`_open_share`."""
 NEAR_M = 1.0
-""":func:`_unexplored_near` looks this far (metres, in x and in y) around a region's points."""
+"""How far around a region's points :func:`_unexplored_near` looks, metres (in x and in y)."""
 NEAR_GRID = 5
-"""... on a NEAR_GRID x NEAR_GRID grid of offsets around each of NEAR_POINTS points."""
+"""Offsets per axis in that square: 5 x 5 floor samples around each point."""
 NEAR_POINTS = 8
+"""Region points :func:`_unexplored_near` looks around (a sample, evenly spaced)."""
 
 _CHECK_PROMPT = re.compile(r"yes or no|top-down|colou?red area", re.IGNORECASE)
 _DETECT_PROMPT = re.compile(r"bbox", re.IGNORECASE)
