@@ -345,7 +345,8 @@ class OracleVLM(VLM):
         prior = dict(likely_rooms(goal)).get(room, 0.0) if room else 0.0
         inside = regions.labels == region
         open_share = _open_share(observation, inside, context.map, facts)
-        if leads_into is not None and here is not None and leads_into != here:
+        next_door = leads_into is not None and here is not None and leads_into != here
+        if next_door and open_share < 1.0:  # at 1.0 there is nothing to add: skip the lookups
             open_share = max(open_share,
                              _unexplored_near(points, leads_into, lookup, context.map))
         return _Evidence(region, int(np.count_nonzero(inside)), goal in visible, companions,
