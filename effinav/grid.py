@@ -65,6 +65,16 @@ class GridSpec:
         row, col = np.asarray(row), np.asarray(col)
         return (row >= 0) & (row < self.rows) & (col >= 0) & (col < self.cols)
 
+    def values_at(self, layer: np.ndarray, points_xy, outside=0) -> np.ndarray:
+        """The value of a ``rows`` x ``cols`` layer under each of the N x 2 world (x, y)
+        points, ``outside`` for points off the grid (in the layer's dtype)."""
+        points_xy = np.asarray(points_xy, dtype=np.float64).reshape(-1, 2)
+        rows, cols = self.to_cell(points_xy[:, 0], points_xy[:, 1])
+        inside = self.contains(rows, cols)
+        values = np.full(len(points_xy), outside, dtype=layer.dtype)
+        values[inside] = layer[rows[inside], cols[inside]]
+        return values
+
     def mask_of(self, points_xy) -> np.ndarray:
         """Boolean grid of the cells holding at least one of the N x 2 world (x, y) points;
         points outside the grid are dropped."""

@@ -125,6 +125,16 @@ def test_explored_depth_counts_cells_to_the_nearest_unexplored_one():
     assert depth[4, 4] == pytest.approx(0.4, abs=0.01)
 
 
+def test_grid_values_at_reads_the_cell_under_each_point_and_fills_off_the_grid():
+    spec = GridSpec(-1.0, -1.0, 0.5, 4, 4)
+    layer = np.arange(16, dtype=np.float32).reshape(4, 4)
+    points = np.array([[-0.9, -0.9], [0.6, -0.9], [-0.9, 0.1], [5.0, 0.0]])
+    values = spec.values_at(layer, points, outside=-1.0)
+    assert values.dtype == np.float32
+    assert values.tolist() == [0.0, 3.0, 8.0, -1.0]
+    assert spec.values_at(layer > 7, points, outside=False).tolist() == [False, False, True, False]
+
+
 def test_pruning_drops_regions_deep_inside_explored_space_and_keeps_the_edge():
     spec = GridSpec(0.0, 0.0, 0.05, 200, 200)  # 10 m x 10 m
     explored = np.zeros(spec.shape, dtype=bool)

@@ -211,12 +211,7 @@ def explored_depth(explored: np.ndarray, resolution: float) -> np.ndarray:
 
 def depth_at(depth: np.ndarray, spec: GridSpec, xy: np.ndarray) -> np.ndarray:
     """The :func:`explored_depth` value under each world point (N x 2); 0 off the grid."""
-    xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
-    rows, cols = spec.to_cell(xy[:, 0], xy[:, 1])
-    inside = spec.contains(rows, cols)
-    values = np.zeros(len(xy), dtype=np.float32)
-    values[inside] = depth[rows[inside], cols[inside]]
-    return values
+    return spec.values_at(np.asarray(depth, dtype=np.float32), xy)
 
 
 def prune_explored(

@@ -381,8 +381,7 @@ def _rooms_under(points: np.ndarray, lookup: RoomLookup) -> list[RoomAt | None]:
     """The room under each of (a sample of ROOM_SAMPLES of) the points, None outside."""
     if len(points) == 0:
         return []
-    picks = np.linspace(0, len(points) - 1, min(len(points), ROOM_SAMPLES)).astype(int)
-    return [lookup(float(x), float(y)) for x, y in points[picks]]
+    return [lookup(float(x), float(y)) for x, y in points[_spread(len(points), ROOM_SAMPLES)]]
 
 
 def _room_of(rooms: list[RoomAt | None]) -> RoomAt | None:
@@ -449,16 +448,13 @@ def _open_share(observation: Observation, inside: np.ndarray,
         return 0.0
     if map_layers is None or facts is None:
         return 1.0
-    picks = np.linspace(0, rows.size - 1, min(rows.size, OPEN_SAMPLES)).astype(int)
+    picks = _spread(rows.size, OPEN_SAMPLES)
     rows, cols = rows[picks], cols[picks]
     depth = observation.depth[rows, cols].astype(np.float64)
     valid = np.isfinite(depth) & (depth > 0)
     points = pixel_points_world(depth[valid], rows[valid], cols[valid],
                                 observation.intrinsics, observation_camera_to_world(observation))
-    spec = map_layers.spec
-    cell_rows, cell_cols = spec.to_cell(points[:, 0], points[:, 1])
-    on_map = spec.contains(cell_rows, cell_cols)
-    closed = np.count_nonzero(facts.walls[cell_rows[on_map], cell_cols[on_map]])
+    closed = np.count_nonzero(map_layers.spec.values_at(facts.walls, points[:, :2]))
     return 1.0 - closed / rows.size
 
 
@@ -479,17 +475,19 @@ def _unexplored_near(points: np.ndarray, room: RoomAt, lookup: RoomLookup,
         return 0.0
     offsets = np.linspace(-NEAR_M, NEAR_M, NEAR_GRID)
     grid = np.stack(np.meshgrid(offsets, offsets), axis=-1).reshape(-1, 2)
-    picks = np.linspace(0, len(points) - 1, min(len(points), NEAR_POINTS)).astype(int)
-    near = (points[picks][:, None, :] + grid[None]).reshape(-1, 2)
+    near = (points[_spread(len(points), NEAR_POINTS)][:, None, :] + grid[None]).reshape(-1, 2)
     near = near[[lookup(float(x), float(y)) == room for x, y in near]]
     if len(near) == 0:
         return 0.0
-    spec = map_layers.spec
-    rows, cols = spec.to_cell(near[:, 0], near[:, 1])
-    on_map = spec.contains(rows, cols)
-    seen = np.zeros(len(near), dtype=bool)
-    seen[on_map] = map_layers.explored[rows[on_map], cols[on_map]]
+    seen = map_layers.spec.values_at(np.asarray(map_layers.explored, dtype=bool), near,
+                                     outside=False)
     return float(np.mean(~seen))
+
+
+def _spread(count: int, most: int) -> np.ndarray:
+    """Indices of at most ``most`` of ``count`` items, evenly spaced from first to last: a
+    sample that still covers a whole region."""
+    return np.linspace(0, count - 1, min(count, most)).astype(int)
 
 
 def _display(category: str) -> str:
