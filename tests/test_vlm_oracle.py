@@ -10,6 +10,7 @@ from sim_fixtures import enclosing_walls, rect
 
 from effinav.envs.sim_env import SimEnv
 from effinav.grid import GridSpec
+from effinav.mapping.projection import observation_camera_to_world, pixel_points_world
 from effinav.mapping.topdown import TopDownMap
 from effinav.perception.candidate_views import renumber
 from effinav.perception.candidates import draw_numbered, find_candidates, project_regions
@@ -247,12 +248,18 @@ def test_the_house_lookup_tells_rooms_of_one_type_apart():
     assert lookup(*far) is None
 
 
+def surface_points(obs: Observation, labels: np.ndarray, region: int) -> np.ndarray:
+    """World (x, y) of the surface each pixel of ``region`` sees, at its depth."""
+    rows, cols = np.nonzero(labels == region)
+    points = pixel_points_world(obs.depth[rows, cols], rows, cols, obs.intrinsics,
+                                observation_camera_to_world(obs))
+    return points[:, :2]
+
+
 def test_a_wall_the_map_already_holds_is_no_way_on():
     """Region 1 ends on a wall 3 m away, region 2 shows no return (open). Before the wall is
     on the map both open onto new space (the larger, 1, wins); once the map holds it, a VLM
     sees a bare wall: region 2 is chosen and the check turns the wall down, saying why."""
-    from effinav.mapping.projection import observation_camera_to_world, pixel_points_world
-
     context = synthetic_context("bed")
     obs = context.observation
     h, w = obs.depth.shape
@@ -263,11 +270,8 @@ def test_a_wall_the_map_already_holds_is_no_way_on():
     unmapped = dataclasses.replace(context, map=MapLayers(spec, nothing, nothing, nothing))
     assert ask_ego(OracleVLM(), unmapped, image).parsed == 1
 
-    rows, cols = np.nonzero(context.regions.labels == 1)
-    points = pixel_points_world(obs.depth[rows, cols], rows, cols, obs.intrinsics,
-                                observation_camera_to_world(obs))
-    wall = nothing.copy()
-    wall[spec.to_cell(points[:, 0], points[:, 1])] = True
+    points = surface_points(obs, context.regions.labels, 1)
+    wall = spec.mask_of(points)
     mapped = dataclasses.replace(context, map=MapLayers(spec, wall, nothing, nothing))
     assert ask_ego(OracleVLM(), mapped, image).parsed == 2
     oracle = OracleVLM()
@@ -283,7 +287,6 @@ def test_the_far_wall_of_an_unexplored_room_next_door_is_a_way_on():
     living room next door. While the living room around that wall is unexplored (the map
     holds only the wall, seen through the doorway) the check says yes; once the map has
     explored the living room up to the wall, the wall is no way on."""
-    from effinav.mapping.projection import observation_camera_to_world, pixel_points_world
 
     def lookup(x: float, y: float) -> RoomAt | None:
         if x >= -1.0:
@@ -294,14 +297,11 @@ def test_the_far_wall_of_an_unexplored_room_next_door_is_a_way_on():
     obs = dataclasses.replace(context.observation, pose=Pose(0.0, 0.0, np.pi))
     h, w = obs.depth.shape
     obs.depth[:, : w // 2] = 3.0
-    rows, cols = np.nonzero(context.regions.labels == 1)
-    wall_points = pixel_points_world(obs.depth[rows, cols], rows, cols, obs.intrinsics,
-                                     observation_camera_to_world(obs))
+    wall_points = surface_points(obs, context.regions.labels, 1)
     assert np.allclose(wall_points[:, 0], -3.0, atol=0.01)
     spec = GridSpec(-10.0, -10.0, 0.05, 400, 400)
-    wall = np.zeros((400, 400), bool)
-    wall[spec.to_cell(wall_points[:, 0], wall_points[:, 1])] = True
-    projected = {**context.projected, 1: wall_points[:, :2]}
+    wall = spec.mask_of(wall_points)
+    projected = {**context.projected, 1: wall_points}
     image = np.zeros((h, w, 3), np.uint8)
 
     def verdict(explored: np.ndarray):
