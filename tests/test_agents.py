@@ -216,3 +216,35 @@ def test_without_the_relaxed_stop_a_goal_out_of_reach_is_given_up():
     agent.config.stop_distance_max = agent.config.reach_distance
     outcome = run(agent, house, episode, max_steps=150)
     assert outcome.success is False  # it explores instead, and stops with nothing left
+
+
+def pillow_across_a_bed():
+    """A pillow near the back of a bed that stands free in the room: from the back, round
+    the bed, a spot 0.5 m from it is reachable; from the front, where the robot starts, the
+    nearest spot is about 0.85 m away, inside the 1 m success distance, for a third of the
+    drive."""
+    bed = HouseObject(1, "bed", Box((3.625, 2.5, 0.25), (1.25, 3.4, 0.5)), room_id=0)
+    pillow = HouseObject(2, "pillow", Box((3.8, 2.5, 0.575), (0.4, 0.4, 0.15)), room_id=0)
+    house = box_room(5.25, 5.0, [bed, pillow])
+    episode = make_episodes([("box", house)], 1, 0, categories=["pillow"],
+                            geodesic_band=(0.0, 30.0))[0]
+    episode.start_pose = Pose(1.0, 2.5, 0.0)
+    return house, episode
+
+
+def test_a_goal_seen_across_furniture_is_stopped_at_from_the_near_side():
+    house, episode = pillow_across_a_bed()
+    outcomes, events = {}, {}
+    for detour in (1.0, float("inf")):
+        traces = []
+        agent = FrontierAgent(GroundTruthDetector())
+        agent.config.spin_turns = 0
+        agent.config.stop_detour = detour
+        outcomes[detour] = run(agent, house, episode, traces=traces)
+        events[detour] = [e.message for t in traces for e in t.events
+                          if e.kind == "stop_relaxed"]
+    near, round_the_bed = outcomes[1.0], outcomes[float("inf")]
+    assert near.success is True and round_the_bed.success is True
+    assert near.path_length < 2.5 < 4.0 < round_the_bed.path_length
+    assert events[1.0] and all("less driving than to within 0.75 m" in m for m in events[1.0])
+    assert events[float("inf")] == []

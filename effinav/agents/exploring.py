@@ -23,8 +23,9 @@ from effinav.mapping.config import MapConfig
 from effinav.mapping.frontiers import find_frontiers, nearest_frontier
 from effinav.mapping.topdown import TopDownMap
 from effinav.perception.goal_region import goal_points
+from effinav.planning.astar import distance_map
 from effinav.planning.follower import FollowerConfig, Traversable
-from effinav.planning.freespace import inflate
+from effinav.planning.freespace import inflate, snap_to_free
 from effinav.trace import MapLayers, StepTrace
 from effinav.types import Action, Observation
 
@@ -54,9 +55,17 @@ class AgentConfig:
     """Stop when the map distance to the goal region is below this (15 px at 5 cm)."""
     stop_distance_max: float = 0.95
     """When no path leads to within ``reach_distance`` of the goal (a pillow in the middle of
-    a bed, the bed against a wall), stop at the nearest seen-free cell instead if it is within
-    this distance, rather than give up the goal and explore. Kept under the 1 m success
-    distance; ``reach_distance`` turns the fallback off."""
+    a bed, the bed against a wall), stop at the reachable cell closest to it instead if that
+    is within this distance, rather than give up the goal and explore (see also
+    ``stop_detour``). Kept under the 1 m success distance; ``reach_distance`` turns both
+    off."""
+    stop_detour: float = 1.0
+    """Stop up to ``stop_distance_max`` from the goal, rather than ``reach_distance``, when
+    that saves at least this much driving, metres: a pillow seen across its bed is within
+    the success distance from the near side, while the nearest spot within 0.75 m may be
+    round the bed, through unexplored space. 0 would always take the further stop; a large
+    value turns the rule off (the relaxed stop then comes only when nothing within
+    ``reach_distance`` is reachable)."""
     redetect_every: int = 5
     """While approaching a found goal, re-run the detector every this many steps."""
     redecide_every: int = 20
@@ -95,6 +104,10 @@ def plannable(topdown: TopDownMap, radius: float) -> np.ndarray:
     blocked = inflate(topdown.obstacle, radius, topdown.config.resolution)
     return ~blocked & (topdown.free | ~topdown.explored)
 
+
+SNAP_DISTANCE_M = 1.0
+"""How far the robot's cell may be snapped to the nearest traversable one, as
+``effinav.planning.plan.plan`` does: after a bump the body may stand inside its own margin."""
 
 INITIAL_SPIN = "initial spin"
 """Why the first spin of an episode turns (DESIGN.md step 1); it always turns all the way."""
@@ -144,10 +157,9 @@ class ExploringAgent(Agent):
         self._idle = 0
         self._squeeze_steps = 0
         self._last_detect = -10**9
-        self._relaxed_to: float | None = None
-        """The stop distance the last ``stop_relaxed`` event announced: each re-detection
-        resets the approach to ``reach_distance`` and the fallback is worked out again, but
-        it is only worth saying when the answer changes."""
+        self._stop_reach = cfg.reach_distance
+        """How far from the goal the approach stops, worked out again every step
+        (``_update_stop_distance``); an event says so only when it changes."""
 
     # -- the step -------------------------------------------------------------------------
     def act(self, observation: Observation) -> tuple[Action, StepTrace]:
@@ -232,11 +244,9 @@ class ExploringAgent(Agent):
         if self.spins_left > 0:
             return self._spin(observation, trace)
         if self.goal_xy is not None:
+            self._update_stop_distance(observation, free, trace)
             status = self.approacher.step(self.map, free, observation.pose,
                                           observation.collided, trace)
-            if status.state == "no_path" and self._relax_stop_distance(free, trace):
-                status = self.approacher.step(self.map, free, observation.pose,
-                                              observation.collided, trace)
             if status.state == "arrived" and self._one_step_short(observation):
                 trace.mode, trace.reason = "approach", (
                     f"path done {self.approacher.distance(observation.pose):.2f} m from the "
@@ -253,28 +263,42 @@ class ExploringAgent(Agent):
             trace.event("no_path", f"the {self.goal} region is not reachable yet; exploring")
         return self._explore(observation, free, trace)
 
-    def _relax_stop_distance(self, free: np.ndarray, trace: StepTrace) -> bool:
-        """Nothing within ``reach_distance`` of the goal is reachable: make the nearest
-        seen-free cell the stop point when it is within ``stop_distance_max``. True when the
-        approach has a new, larger stop distance to try."""
-        cfg, spec, nav = self.config, self.map.spec, self.approacher
-        if nav.reach > cfg.reach_distance or cfg.stop_distance_max <= cfg.reach_distance:
-            return False
+    def _update_stop_distance(self, observation: Observation, free: np.ndarray,
+                              trace: StepTrace) -> None:
+        """Work out, on this step's map, how far from the goal to stop: ``reach_distance``,
+        unless a stop further out (up to ``stop_distance_max``, inside the 1 m success
+        distance) saves at least ``stop_detour`` of driving, or is the only one reachable.
+        Then the stop is the cell closest to the goal among those, and the approacher's reach
+        is set to just include it. One search from the robot answers all of it."""
+        cfg, nav, spec = self.config, self.approacher, self.map.spec
+        if cfg.stop_distance_max <= cfg.reach_distance:
+            return
+        start = snap_to_free(free, spec.to_cell(*observation.pose.xy),
+                             SNAP_DISTANCE_M / spec.resolution)
         goal = spec.mask_of(self.goal_xy)
-        seen_free = free & self.map.free
-        if not goal.any() or not seen_free.any():
-            return False
+        if start is None or not goal.any():
+            return
+        drive = distance_map(free, start) * spec.resolution
         cells_away = cv2.distanceTransform((~goal).astype(np.uint8), cv2.DIST_L2, 5)
-        nearest = (float(cells_away[seen_free].min()) + 0.5) * spec.resolution
-        if not cfg.reach_distance < nearest <= cfg.stop_distance_max:
-            return False
-        nav.reach, nav.path = nearest, None
-        if self._relaxed_to is None or abs(nearest - self._relaxed_to) >= spec.resolution:
-            trace.event("stop_relaxed", f"no way to within {cfg.reach_distance:.2f} m of the "
-                        f"{self.goal}; stopping at the nearest seen floor, {nearest:.2f} m "
-                        "away", "INFO")
-            self._relaxed_to = nearest
-        return True
+        # The reach whose target mask (Navigator.target_mask) just includes each cell.
+        reach_for = (np.ceil(cells_away) + 0.5 + 1e-6) * spec.resolution
+        options = np.isfinite(drive) & (reach_for <= cfg.stop_distance_max)
+        nav.reach = cfg.reach_distance  # target_mask reads it
+        within = nav.target_mask(self.map, free) & np.isfinite(drive)
+        near = float(drive[within].min()) if within.any() else np.inf
+        options &= drive <= near - cfg.stop_detour
+        reach = cfg.reach_distance
+        if options.any():
+            reach = max(reach, float(reach_for[options].min()))
+        if abs(reach - self._stop_reach) >= 0.5 * spec.resolution:
+            nav.path = None
+            if reach > cfg.reach_distance:
+                why = (f"{near - float(drive[options].min()):.1f} m less driving than to "
+                       f"within {cfg.reach_distance:.2f} m" if np.isfinite(near) else
+                       f"nothing within {cfg.reach_distance:.2f} m is reachable")
+                trace.event("stop_relaxed", f"stopping {reach:.2f} m from the {self.goal}: "
+                            f"{why}", "INFO")
+        nav.reach = self._stop_reach = reach
 
     def _one_step_short(self, observation: Observation) -> bool:
         """Whether a relaxed approach ended a step short of its stop distance and one step
@@ -387,7 +411,7 @@ class ExploringAgent(Agent):
         else:
             trace.event("goal_updated", f"{self.goal} re-detected; goal region updated", "INFO")
             self.goal_xy = np.concatenate([self.goal_xy, merged])[-2000:]
-        self.approacher.set_target(self.goal_xy, self.config.reach_distance, self.goal)
+        self.approacher.set_target(self.goal_xy, self._stop_reach, self.goal)
         trace.goal_mask = np.any([d.mask for d in detections if d.mask is not None], axis=0)
 
     def _recall(self, observation: Observation, trace: StepTrace) -> None:
@@ -400,7 +424,7 @@ class ExploringAgent(Agent):
         self.from_memory = True
         self.start_spin(0)
         self.goal_xy = known.points.copy()
-        self.approacher.set_target(self.goal_xy, self.config.reach_distance, self.goal)
+        self.approacher.set_target(self.goal_xy, self._stop_reach, self.goal)
         centre = known.centre
         trace.event("memory_hit", f"{self.goal} remembered at ({centre[0]:.1f}, {centre[1]:.1f})"
                     f", seen {known.sightings} time(s); driving there directly", "INFO")
