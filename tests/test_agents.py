@@ -182,17 +182,25 @@ def test_object_memory_merges_nearby_sightings():
     assert memory.nearest("sofa", (0, 0)) is None
 
 
+def pillow_on_a_bed(room: tuple[float, float], bed: Box, pillow_xy: tuple[float, float],
+                    start: Pose):
+    """A box room of size ``room`` with a 0.5 m high bed and a 0.4 m pillow on it, and a
+    one-episode set to find the pillow from ``start``."""
+    pillow = Box((*pillow_xy, 0.575), (0.4, 0.4, 0.15))
+    objects = [HouseObject(1, "bed", bed, room_id=0), HouseObject(2, "pillow", pillow, room_id=0)]
+    house = box_room(*room, objects)
+    episode = make_episodes([("box", house)], 1, 0, categories=["pillow"],
+                            geodesic_band=(0.0, 30.0))[0]
+    episode.start_pose = start
+    return house, episode
+
+
 def pillow_on_a_wide_bed():
     """A pillow 0.6 m in from the near edge of a bed that fills the room's far end, wall to
     wall: no floor cell comes within 0.75 m of it, the nearest is about 0.9 m away (inside
     the 1 m success distance)."""
-    bed = HouseObject(1, "bed", Box((5.0, 2.0, 0.25), (2.0, 4.0, 0.5)), room_id=0)
-    pillow = HouseObject(2, "pillow", Box((4.8, 2.0, 0.575), (0.4, 0.4, 0.15)), room_id=0)
-    house = box_room(6.0, 4.0, [bed, pillow])
-    episode = make_episodes([("box", house)], 1, 0, categories=["pillow"],
-                            geodesic_band=(0.0, 30.0))[0]
-    episode.start_pose = Pose(1.5, 2.0, 0.0)
-    return house, episode
+    return pillow_on_a_bed((6.0, 4.0), Box((5.0, 2.0, 0.25), (2.0, 4.0, 0.5)), (4.8, 2.0),
+                           Pose(1.5, 2.0, 0.0))
 
 
 def test_a_goal_out_of_reach_on_furniture_is_stopped_at_from_the_nearest_floor():
@@ -223,13 +231,8 @@ def pillow_across_a_bed():
     the bed, a spot 0.5 m from it is reachable; from the front, where the robot starts, the
     nearest spot is about 0.85 m away, inside the 1 m success distance, for a third of the
     drive."""
-    bed = HouseObject(1, "bed", Box((3.625, 2.5, 0.25), (1.25, 3.4, 0.5)), room_id=0)
-    pillow = HouseObject(2, "pillow", Box((3.8, 2.5, 0.575), (0.4, 0.4, 0.15)), room_id=0)
-    house = box_room(5.25, 5.0, [bed, pillow])
-    episode = make_episodes([("box", house)], 1, 0, categories=["pillow"],
-                            geodesic_band=(0.0, 30.0))[0]
-    episode.start_pose = Pose(1.0, 2.5, 0.0)
-    return house, episode
+    return pillow_on_a_bed((5.25, 5.0), Box((3.625, 2.5, 0.25), (1.25, 3.4, 0.5)), (3.8, 2.5),
+                           Pose(1.0, 2.5, 0.0))
 
 
 def test_a_goal_seen_across_furniture_is_stopped_at_from_the_near_side():
