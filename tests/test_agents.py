@@ -196,10 +196,10 @@ def pillow_on_a_bed(room: tuple[float, float], bed: Box, pillow_xy: tuple[float,
 
 
 def pillow_on_a_wide_bed():
-    """A pillow 0.6 m in from the near edge of a bed that fills the room's far end, wall to
-    wall: no floor cell comes within 0.75 m of it, the nearest is about 0.9 m away (inside
+    """A pillow 0.55 m in from the near edge of a bed that fills the room's far end, wall to
+    wall: no floor cell comes within 0.75 m of it, the nearest is about 0.85 m away (inside
     the 1 m success distance)."""
-    return pillow_on_a_bed((6.0, 4.0), Box((5.0, 2.0, 0.25), (2.0, 4.0, 0.5)), (4.8, 2.0),
+    return pillow_on_a_bed((6.0, 4.0), Box((5.0, 2.0, 0.25), (2.0, 4.0, 0.5)), (4.75, 2.0),
                            Pose(1.5, 2.0, 0.0))
 
 
@@ -228,10 +228,10 @@ def test_without_the_relaxed_stop_a_goal_out_of_reach_is_given_up():
 
 def pillow_across_a_bed():
     """A pillow near the back of a bed that stands free in the room: from the back, round
-    the bed, a spot 0.5 m from it is reachable; from the front, where the robot starts, the
-    nearest spot is about 0.85 m away, inside the 1 m success distance, for a third of the
+    the bed, a spot 0.55 m from it is reachable; from the front, where the robot starts, the
+    nearest spot is about 0.8 m away, inside the 1 m success distance, for a third of the
     drive."""
-    return pillow_on_a_bed((5.25, 5.0), Box((3.625, 2.5, 0.25), (1.25, 3.4, 0.5)), (3.8, 2.5),
+    return pillow_on_a_bed((5.25, 5.0), Box((3.625, 2.5, 0.25), (1.25, 3.4, 0.5)), (3.75, 2.5),
                            Pose(1.0, 2.5, 0.0))
 
 
