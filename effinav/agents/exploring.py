@@ -295,8 +295,9 @@ class ExploringAgent(Agent):
         if abs(reach - self._stop_reach) >= 0.5 * spec.resolution:
             nav.path = None
             if reach > cfg.reach_distance:
-                why = (f"{near - float(drive[options].min()):.1f} m less driving than to "
-                       f"within {cfg.reach_distance:.2f} m" if np.isfinite(near) else
+                drive_there = float(drive[np.isfinite(drive) & (reach_for <= reach)].min())
+                why = (f"{near - drive_there:.1f} m less driving than to within "
+                       f"{cfg.reach_distance:.2f} m" if np.isfinite(near) else
                        f"nothing within {cfg.reach_distance:.2f} m is reachable")
                 trace.event("stop_relaxed", f"stopping {reach:.2f} m from the {self.goal}: "
                             f"{why}", "INFO")
