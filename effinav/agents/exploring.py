@@ -281,12 +281,12 @@ class ExploringAgent(Agent):
         if start is None or not goal.any():
             return
         drive = distance_map(free, start) * spec.resolution
+        reachable = np.isfinite(drive)
         cells_away = cv2.distanceTransform((~goal).astype(np.uint8), cv2.DIST_L2, 5)
         # The reach whose target mask (Navigator.target_mask) just includes each cell.
         reach_for = (np.ceil(cells_away) + 0.5 + 1e-6) * spec.resolution
-        options = np.isfinite(drive) & (reach_for <= cfg.stop_distance_max)
-        nav.reach = cfg.reach_distance  # target_mask reads it
-        within = nav.target_mask(self.map, free) & np.isfinite(drive)
+        options = reachable & (reach_for <= cfg.stop_distance_max)
+        within = nav.target_mask(self.map, free, cfg.reach_distance) & reachable
         near = float(drive[within].min()) if within.any() else np.inf
         options &= drive <= near - cfg.stop_detour
         reach = cfg.reach_distance
@@ -295,7 +295,7 @@ class ExploringAgent(Agent):
         if abs(reach - self._stop_reach) >= 0.5 * spec.resolution:
             nav.path = None
             if reach > cfg.reach_distance:
-                drive_there = float(drive[np.isfinite(drive) & (reach_for <= reach)].min())
+                drive_there = float(drive[reachable & (reach_for <= reach)].min())
                 why = (f"{near - drive_there:.1f} m less driving than to within "
                        f"{cfg.reach_distance:.2f} m" if np.isfinite(near) else
                        f"nothing within {cfg.reach_distance:.2f} m is reachable")

@@ -104,11 +104,14 @@ class Navigator:
             need_plan = True  # path done but not within reach: plan again from here
         return NavStatus(None, "arrived")
 
-    def target_mask(self, topdown: TopDownMap, free: np.ndarray) -> np.ndarray:
-        """Traversable cells within ``reach`` (less half a cell) of a target point."""
+    def target_mask(self, topdown: TopDownMap, free: np.ndarray,
+                    reach: float | None = None) -> np.ndarray:
+        """Traversable cells within ``reach`` (default: the target's; less half a cell) of a
+        target point."""
         spec = topdown.spec
         mask = spec.mask_of(self.points).astype(np.uint8)
-        radius = max(0, int(self.reach / spec.resolution - 0.5))
+        reach = self.reach if reach is None else reach
+        radius = max(0, int(reach / spec.resolution - 0.5))
         if radius > 0:
             kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
             mask = cv2.dilate(mask, kernel)
