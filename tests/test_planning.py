@@ -16,6 +16,7 @@ from effinav.planning import (
     astar,
     astar_to_mask,
     distance_map,
+    distance_map_until,
     inflate,
     path_blocked,
     path_length_m,
@@ -65,11 +66,15 @@ def load_map(shared_data, name):
     return np.load(shared_data("maps", f"{name}_topdown_binary.npy")).astype(bool)
 
 
+def map_graph_cells(shared_data, name):
+    """A real navigable map, its graph built independently, and its free cells."""
+    free = load_map(shared_data, name)
+    return free, octile_graph(free), np.argwhere(free)
+
+
 @pytest.mark.parametrize("name", MAPS)
 def test_astar_matches_dijkstra_on_real_maps(shared_data, name):
-    free = load_map(shared_data, name)
-    graph = octile_graph(free)
-    cells = np.argwhere(free)
+    free, graph, cells = map_graph_cells(shared_data, name)
     rng = np.random.default_rng(0)
     starts = cells[rng.choice(len(cells), 12, replace=False)]
     unreachable = 0
@@ -103,6 +108,44 @@ def test_astar_matches_dijkstra_on_the_benchmark_house():
             expected = dist[goal[0] * free.shape[1] + goal[1]]
             assert path is not None and math.isclose(path_length_m(path, 1.0), expected,
                                                      rel_tol=1e-9)
+
+
+@pytest.mark.parametrize("name", MAPS)
+def test_distance_map_until_is_dijkstra_cut_at_the_nearest_goal(shared_data, name):
+    free, graph, cells = map_graph_cells(shared_data, name)
+    rng = np.random.default_rng(2)
+    cut_somewhere = False
+    for start in cells[rng.choice(len(cells), 6, replace=False)]:
+        full = dijkstra(graph, directed=False, indices=start[0] * free.shape[1] + start[1])
+        full = full.reshape(free.shape)
+        goal = np.zeros_like(free)
+        for r, c in cells[rng.choice(len(cells), 3, replace=False)]:
+            goal[max(r - 2, 0) : r + 3, max(c - 2, 0) : c + 3] = True  # blocked cells too
+        dist, nearest = distance_map_until(free, tuple(start), goal)
+        expected_nearest = full[goal & free].min()
+        assert math.isclose(nearest, expected_nearest, rel_tol=1e-9, abs_tol=1e-9)
+        kept = full <= nearest + 1e-9
+        assert np.allclose(dist[kept], full[kept], rtol=1e-9, atol=1e-9)
+        assert np.isinf(dist[~kept]).all()
+        cut_somewhere |= bool(np.isfinite(full[~kept]).any())
+    assert cut_somewhere, "every search ran to the end: the test proves nothing about the cut"
+
+
+def test_distance_map_until_without_a_reachable_goal_is_the_whole_map():
+    free = np.ones((6, 9), bool)
+    free[:, 4] = False  # a wall: the right half cannot be reached from the left
+    goal = np.zeros_like(free)
+    goal[2, 7] = True
+    dist, nearest = distance_map_until(free, (0, 0), goal)
+    assert nearest == math.inf
+    assert np.array_equal(dist, distance_map(free, (0, 0)))
+    dist, nearest = distance_map_until(free, (0, 0), np.zeros_like(free))
+    assert nearest == math.inf and np.isfinite(dist[:, :4]).all()
+    dist, nearest = distance_map_until(free, (0, 4), goal)  # a blocked start
+    assert nearest == math.inf and np.isinf(dist).all()
+    assert distance_map_until(free, (0, 0), free)[1] == 0.0  # the start is a goal itself
+    with pytest.raises(ValueError, match="goal mask shape"):
+        distance_map_until(free, (0, 0), np.zeros((3, 3), bool))
 
 
 def test_corner_rule_blocks_diagonal_between_two_obstacles():

@@ -23,7 +23,7 @@ from effinav.mapping.config import MapConfig
 from effinav.mapping.frontiers import find_frontiers, nearest_frontier
 from effinav.mapping.topdown import TopDownMap
 from effinav.perception.goal_region import goal_points
-from effinav.planning.astar import distance_map
+from effinav.planning.astar import distance_map_until
 from effinav.planning.follower import FollowerConfig, Traversable
 from effinav.planning.freespace import inflate, snap_to_free
 from effinav.trace import MapLayers, StepTrace
@@ -271,7 +271,7 @@ class ExploringAgent(Agent):
         unless a stop further out (up to ``stop_distance_max``, inside the 1 m success
         distance) saves at least ``stop_detour`` of driving, or is the only one reachable.
         Then the stop is the cell closest to the goal among those, and the approacher's reach
-        is set to just include it. One search from the robot answers all of it."""
+        is set to just include it. One search from the robot, out to the plain stop, answers it."""
         cfg, nav, spec = self.config, self.approacher, self.map.spec
         if cfg.stop_distance_max <= cfg.reach_distance:
             return
@@ -280,14 +280,15 @@ class ExploringAgent(Agent):
         goal = spec.mask_of(self.goal_xy)
         if start is None or not goal.any():
             return
-        drive = distance_map(free, start) * spec.resolution
+        # Only cells nearer than the plain stop can save driving: search no further than it.
+        within = nav.target_mask(self.map, free, cfg.reach_distance)
+        drive, near = distance_map_until(free, start, within)
+        drive, near = drive * spec.resolution, near * spec.resolution
         reachable = np.isfinite(drive)
         cells_away = cv2.distanceTransform((~goal).astype(np.uint8), cv2.DIST_L2, 5)
         # The reach whose target mask (Navigator.target_mask) just includes each cell.
         reach_for = (np.ceil(cells_away) + 0.5 + 1e-6) * spec.resolution
         options = reachable & (reach_for <= cfg.stop_distance_max)
-        within = nav.target_mask(self.map, free, cfg.reach_distance) & reachable
-        near = float(drive[within].min()) if within.any() else np.inf
         options &= drive <= near - cfg.stop_detour
         reach = cfg.reach_distance
         if options.any():

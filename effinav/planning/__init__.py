@@ -1,6 +1,12 @@
 """Planning: A* on the occupancy grid, free-space snapping, path following."""
 
-from effinav.planning.astar import astar, astar_to_mask, distance_map, path_length_m
+from effinav.planning.astar import (
+    astar,
+    astar_to_mask,
+    distance_map,
+    distance_map_until,
+    path_length_m,
+)
 from effinav.planning.follower import FollowerConfig, FollowerStep, PathFollower
 from effinav.planning.freespace import inflate, snap_to_free
 from effinav.planning.plan import PlannedPath, path_blocked, plan, traversable
@@ -13,6 +19,7 @@ __all__ = [
     "astar",
     "astar_to_mask",
     "distance_map",
+    "distance_map_until",
     "inflate",
     "path_blocked",
     "path_length_m",

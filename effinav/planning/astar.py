@@ -73,6 +73,32 @@ def distance_map(free: np.ndarray, start: tuple[int, int]) -> np.ndarray:
     return dist
 
 
+def distance_map_until(free: np.ndarray, start: tuple[int, int],
+                       goal_mask: np.ndarray) -> tuple[np.ndarray, float]:
+    """Dijkstra from ``start`` that stops at the nearest free cell of ``goal_mask``: returns
+    the path length in cells to every cell no further than that one (inf beyond) and that
+    nearest length. When no goal cell is reachable it runs to exhaustion and returns the
+    whole :func:`distance_map` with inf. For questions about cells closer than a goal (the
+    agent's stop rule asks one every approach step), it searches only as far as needed.
+
+    Why the cut is exact: the goal is taken off the heap when every queued cell is at least
+    as far, and a queued cell's tentative length is never below its true one, so every length
+    up to the goal's is final."""
+    free = _as_grid(free)
+    goal_mask = np.asarray(goal_mask, dtype=bool)
+    if goal_mask.shape != free.shape:
+        raise ValueError(f"goal mask shape {goal_mask.shape} does not match grid {free.shape}")
+    start = (int(start[0]), int(start[1]))
+    if not _is_free(free, start):
+        return np.full(free.shape, np.inf), math.inf
+    goals = (goal_mask & free).view(np.uint8)
+    dist, _, found = _search(free.view(np.uint8), start[0], start[1], goals, 0, -1, 0, -1)
+    if found < 0:
+        return dist, math.inf
+    nearest = float(dist.flat[found])
+    return np.where(dist <= nearest, dist, np.inf), nearest
+
+
 def path_length_m(cells, resolution: float) -> float:
     """Length of a cell path in metres (1 per orthogonal step, sqrt 2 per diagonal one)."""
     cells = np.asarray(cells, dtype=np.float64).reshape(-1, 2)
@@ -127,8 +153,9 @@ def _is_free(free: np.ndarray, cell: tuple[int, int]) -> bool:
 @njit(cache=True)
 def _search(free, start_row, start_col, goal, box_r0, box_r1, box_c0, box_c1):
     """A* from the start to any cell with ``goal`` set, the heuristic being the octile
-    distance to the goal cells' bounding box [box_r0..box_r1] x [box_c0..box_c1] (an empty box,
-    r0 > r1, means no goal: h = 0 and the search runs to exhaustion, i.e. Dijkstra).
+    distance to the goal cells' bounding box [box_r0..box_r1] x [box_c0..box_c1]. An empty box
+    (r0 > r1) means h = 0, i.e. Dijkstra: it still stops at the first goal cell taken off the
+    heap, and with no goal cells runs to exhaustion.
     Returns (distance per cell, parent per flat cell, goal node reached or -1).
 
     The open set is an indexed binary heap with decrease-key (``slot`` holds each cell's heap
