@@ -27,6 +27,7 @@ EVENT_KINDS = (
     "stuck_recovery",
     "memory_hit",
     "stop_relaxed",
+    "stop_short",
     "interrupted",
 )
 """The anomaly and state-change kinds an agent may report; `effinav inspect` lists them."""

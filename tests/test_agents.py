@@ -7,6 +7,7 @@ and replay backends), with outcomes judged by the simulator's success rule.
 from __future__ import annotations
 
 import json
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -17,7 +18,8 @@ from effinav.envs.sim_env import SimEnv
 from effinav.episodes import make_episodes
 from effinav.perception.gt_detector import GroundTruthDetector
 from effinav.sim.house import Box, HouseObject
-from effinav.types import Pose
+from effinav.trace import StepTrace
+from effinav.types import Action, Pose
 from effinav.vlm.oracle import OracleVLM, house_room_lookup
 from effinav.vlm.replay import ReplayVLM
 from tests.sim_fixtures import box_room
@@ -251,3 +253,23 @@ def test_a_goal_seen_across_furniture_is_stopped_at_from_the_near_side():
     assert near.path_length < 2.5 < 4.0 < round_the_bed.path_length
     assert events[1.0] and all("less driving than to within 0.75 m" in m for m in events[1.0])
     assert events[float("inf")] == []
+
+
+def test_a_stop_beyond_the_stop_distance_says_how_far_it_is():
+    """The follower calls a path done within a step of its end, and the extra step is straight
+    ahead only: a robot not facing the goal can stop beyond its stop distance (episode 3 of
+    the random 40: 1.04 m from a vase at a 0.88 m stop, outside the success distance). The
+    stop must not claim to be within it, and beyond ``stop_distance_max`` it warns."""
+    agent = FrontierAgent(GroundTruthDetector())
+    agent.reset("vase")
+    agent.approacher.set_target([[2.0, 0.0]], reach=0.88, label="vase")
+    cases = {1.2: ("within 0.88 m of the vase region", None),
+             1.11: ("done 0.89 m from it (stop distance 0.88 m)", "INFO"),
+             0.96: ("done 1.04 m from it (stop distance 0.88 m)", "WARN")}
+    for x, (reason, level) in cases.items():
+        trace = StepTrace()
+        action = agent._stop_at_goal(SimpleNamespace(pose=Pose(x, 0.0, 0.0)), trace)
+        assert action == Action.STOP and trace.mode == "stop"
+        assert reason in trace.reason
+        assert [e.level for e in trace.events if e.kind == "stop_short"] == (
+            [level] if level else [])

@@ -255,10 +255,7 @@ class ExploringAgent(Agent):
                     f"{self.goal}: one more step to within {self.approacher.reach:.2f} m")
                 return Action.MOVE_FORWARD
             if status.state == "arrived":
-                trace.mode = "stop"
-                trace.reason = (f"within {self.approacher.reach:.2f} m of the "
-                                f"{self.goal} region")
-                return Action.STOP
+                return self._stop_at_goal(observation, trace)
             if status.action is not None:
                 trace.mode, trace.reason = "approach", f"driving to the {self.goal}"
                 return status.action
@@ -303,6 +300,25 @@ class ExploringAgent(Agent):
                 trace.event("stop_relaxed", f"stopping {reach:.2f} m from the {self.goal}: "
                             f"{why}", "INFO")
         nav.reach = self._stop_reach = reach
+
+    def _stop_at_goal(self, observation: Observation, trace: StepTrace) -> Action:
+        """Stop where the approach ended, saying truthfully how far from the goal that is. The
+        follower calls a path done within a step of its end, and the one extra step of
+        ``_one_step_short`` goes straight ahead only, so a robot not facing the goal can stop
+        beyond its stop distance; then an event says so, a warning beyond
+        ``stop_distance_max`` (the furthest stop meant to be inside the success distance)."""
+        reach = self.approacher.reach
+        distance = self.approacher.distance(observation.pose)
+        trace.mode = "stop"
+        if distance <= reach:
+            trace.reason = f"within {reach:.2f} m of the {self.goal} region"
+            return Action.STOP
+        trace.reason = (f"path to the {self.goal} region done {distance:.2f} m from it "
+                        f"(stop distance {reach:.2f} m)")
+        level = "WARN" if distance > self.config.stop_distance_max else "INFO"
+        trace.event("stop_short", f"stopping {distance:.2f} m from the {self.goal}, beyond "
+                    f"the {reach:.2f} m stop distance, where the path to it ended", level)
+        return Action.STOP
 
     def _one_step_short(self, observation: Observation) -> bool:
         """Whether a relaxed approach ended a step short of its stop distance and one step
