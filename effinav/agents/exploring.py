@@ -324,7 +324,7 @@ class ExploringAgent(Agent):
         """Whether a relaxed approach ended a step short of its stop distance and one step
         straight ahead, clear for the bare body, closes it. The follower calls a path done
         within a step of its end: at the plain 0.75 m that still stops inside the success
-        distance (an extra step would only lengthen the path), at a relaxed 0.95 m it might
+        distance (an extra step would only lengthen the path), at a relaxed 0.9 m it might
         not."""
         nav, pose = self.approacher, observation.pose
         if (nav.reach <= self.config.reach_distance or observation.collided
