@@ -57,10 +57,9 @@ class AgentConfig:
     """When no path leads to within ``reach_distance`` of the goal (a pillow in the middle of
     a bed, the bed against a wall), stop at the reachable cell closest to it instead if that
     is within this distance, rather than give up the goal and explore (see also
-    ``stop_detour``). Kept 0.1 m under the 1 m success distance: the goal points on the map
-    can lie 5 to 10 cm off the object's footprint, and 4 of 8 stops at 0.93 m in the quality
-    runs ended just outside the success distance (all 30 at 0.88 m or less succeeded);
-    ``reach_distance`` turns both off."""
+    ``stop_detour``). Kept 0.1 m under the 1 m success distance: 4 of 8 stops at 0.93 m in
+    the quality runs ended just outside it, and an approach can end up to ~0.2 m beyond its
+    stop distance (``_stop_at_goal``); ``reach_distance`` turns both off."""
     stop_detour: float = 1.0
     """Stop up to ``stop_distance_max`` from the goal, rather than ``reach_distance``, when
     that saves at least this much driving, metres: a pillow seen across its bed is within

@@ -54,23 +54,14 @@ def astar_to_mask(free: np.ndarray, start: tuple[int, int], goal_mask: np.ndarra
     """Shortest path from ``start`` to the nearest (by path length) free cell of
     ``goal_mask``, as :func:`astar`; None when no goal cell is reachable."""
     free = _as_grid(free)
-    goal_mask = np.asarray(goal_mask, dtype=bool)
-    if goal_mask.shape != free.shape:
-        raise ValueError(f"goal mask shape {goal_mask.shape} does not match grid {free.shape}")
-    return _run(free, start, goal_mask & free)
+    return _run(free, start, _free_goals(goal_mask, free))
 
 
 def distance_map(free: np.ndarray, start: tuple[int, int]) -> np.ndarray:
     """Path length in cells from ``start`` to every cell (float64, inf where unreachable or
     blocked); ``start`` must be free. Same graph and corner rule as :func:`astar`."""
     free = _as_grid(free)
-    dist = np.full(free.shape, np.inf)
-    start = (int(start[0]), int(start[1]))
-    if not _is_free(free, start):
-        return dist
-    no_goal = np.zeros(free.shape, dtype=np.uint8)
-    dist, _, _ = _search(free.view(np.uint8), start[0], start[1], no_goal, 0, -1, 0, -1)
-    return dist
+    return distance_map_until(free, start, np.zeros(free.shape, dtype=bool))[0]
 
 
 def distance_map_until(free: np.ndarray, start: tuple[int, int],
@@ -85,13 +76,10 @@ def distance_map_until(free: np.ndarray, start: tuple[int, int],
     as far, and a queued cell's tentative length is never below its true one, so every length
     up to the goal's is final."""
     free = _as_grid(free)
-    goal_mask = np.asarray(goal_mask, dtype=bool)
-    if goal_mask.shape != free.shape:
-        raise ValueError(f"goal mask shape {goal_mask.shape} does not match grid {free.shape}")
+    goals = _free_goals(goal_mask, free).view(np.uint8)
     start = (int(start[0]), int(start[1]))
     if not _is_free(free, start):
         return np.full(free.shape, np.inf), math.inf
-    goals = (goal_mask & free).view(np.uint8)
     dist, _, found = _search(free.view(np.uint8), start[0], start[1], goals, 0, -1, 0, -1)
     if found < 0:
         return dist, math.inf
@@ -143,6 +131,14 @@ def _as_grid(free: np.ndarray) -> np.ndarray:
     if free.ndim != 2:
         raise ValueError(f"free grid must be 2-D, got shape {free.shape}")
     return free
+
+
+def _free_goals(goal_mask: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """The free cells of ``goal_mask``, which must match the grid's shape."""
+    goal_mask = np.asarray(goal_mask, dtype=bool)
+    if goal_mask.shape != free.shape:
+        raise ValueError(f"goal mask shape {goal_mask.shape} does not match grid {free.shape}")
+    return goal_mask & free
 
 
 def _is_free(free: np.ndarray, cell: tuple[int, int]) -> bool:
