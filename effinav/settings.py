@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from effinav.agents.effinav_agent import EffiNavConfig
 from effinav.agents.exploring import AgentConfig
 from effinav.perception.gt_detector import GroundTruthDetectorConfig
+from effinav.robots.go2_control import Go2ControlConfig
 from effinav.sim.config import SimConfig
 
 
@@ -35,3 +36,6 @@ class RunConfig:
     """The VLM decision loop: candidate regions, pruning, modules a-c."""
     gt_detector: GroundTruthDetectorConfig = field(default_factory=GroundTruthDetectorConfig)
     """The simulator's ground-truth detector and its error rates."""
+    go2: Go2ControlConfig = field(default_factory=Go2ControlConfig)
+    """The Unitree Go2's discrete-action controller (``effinav live``): step sizes, speed
+    limits, odometry watchdog and action timeout."""

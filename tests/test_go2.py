@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -142,6 +143,33 @@ def test_controller_refuses_to_update_before_start():
         ActionController().update(Pose(0, 0, 0), 0.0, 0.0)
 
 
+@pytest.mark.parametrize("setting, message", [
+    ({"max_linear_speed": 0.0}, "go2.max_linear_speed must be positive"),
+    ({"watchdog_s": -1.0}, "go2.watchdog_s must be positive"),
+    ({"rate_hz": float("nan")}, "go2.rate_hz must be positive"),
+    ({"min_angular_speed": 0.8}, "go2.min_angular_speed must be in [0, go2.max_angular_speed]"),
+    ({"min_linear_speed": -0.1}, "go2.min_linear_speed must be in [0, go2.max_linear_speed]"),
+])
+def test_a_controller_setting_that_would_misdrive_the_robot_is_refused(setting, message):
+    config = Go2ControlConfig(**setting)
+    with pytest.raises(ValueError, match=re.escape(message)):
+        config.check()
+    with pytest.raises(ValueError, match=re.escape(message)):
+        ActionController(config)
+    Go2ControlConfig().check()  # the defaults are sound
+
+
+def test_live_refuses_a_bad_go2_setting_before_opening_the_camera(tmp_path):
+    result = subprocess.run(
+        [sys.executable, "-m", "app.cli", "live", "--robot", "none",
+         "--recording", str(tmp_path / "absent.mkv"), "--set", "go2.max_angular_speed=0"],
+        cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=120)
+    assert result.returncode != 0
+    # the setting is named; the missing recording (opened next) is not reached
+    assert result.stderr.strip().splitlines() == [
+        "effinav live: error: go2.max_angular_speed must be positive, got 0.0"]
+
+
 # --- the DDS stack, against a fake Go2 process on the loopback interface -----------------
 
 def _dds_domain() -> int:
@@ -223,10 +251,15 @@ def test_live_dry_run_sends_no_motion(fake_go2):
 
 def test_live_with_motion_turns_the_fake_robot_and_stops_at_the_end(fake_go2):
     domain, log = fake_go2
-    result = _live(domain, "--allow-motion")
+    # The run config's go2 section drives the controller: a lower turn-rate cap than the
+    # default 0.6 rad/s, and a watchdog that a loaded test machine's DDS delivery never trips
+    # (the fake publishes at 50 Hz; 0.25 s was once exceeded with two suites on two cores).
+    result = _live(domain, "--allow-motion", "--set", "go2.max_angular_speed=0.4",
+                   "--set", "go2.watchdog_s=1.0")
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout.strip().splitlines()[-1])
     assert summary["motion"] is True and summary["action_outcomes"] == ["reached"]
     requests = _requests(log)
-    assert any(r["api_id"] == 1008 and json.loads(r["parameter"])["z"] > 0 for r in requests)
+    turn_rates = [json.loads(r["parameter"])["z"] for r in requests if r["api_id"] == 1008]
+    assert max(turn_rates) == pytest.approx(0.4)  # capped by the setting, not the default
     assert requests[-1]["api_id"] == 1003  # the run ended with a StopMove

@@ -23,6 +23,7 @@ from app.commands.common import (
 from app.commands.run import run_recorded
 from app.real_setup import RealSetup, real_episode, real_goal
 from app.sinks import SinkOptions, add_sink_args
+from effinav.robots.go2_control import Go2ControlConfig
 
 
 def register(sub) -> None:
@@ -59,8 +60,9 @@ def main(args) -> int:
     config = resolve_run_config(args)
     if args.allow_motion and args.robot == "none":
         raise ValueError("--allow-motion needs --robot go2")
+    config.go2.check()  # before the camera or the robot is touched
     agent = build_agent(args, config, has_ground_truth=False)
-    setup = build_live_setup(args)
+    setup = build_live_setup(args, config.go2)
     sinks = SinkOptions.from_args(args, default_name=f"live-{args.agent}-"
                                                      f"{setup.recording_name}")
     try:
@@ -86,9 +88,10 @@ def main(args) -> int:
     return 0
 
 
-def build_live_setup(args) -> RealSetup:
+def build_live_setup(args, control: Go2ControlConfig) -> RealSetup:
     """Camera first (a missing recording or SDK fails before the robot is touched), then the
-    robot; the camera is closed again if the robot cannot connect."""
+    robot, driven with ``control`` (the run config's ``go2`` section); the camera is closed
+    again if the robot cannot connect."""
     from effinav.envs.robot_env import RobotEnv
     from effinav.robots.kinect_bridge import open_kinect
 
@@ -98,7 +101,8 @@ def build_live_setup(args) -> RealSetup:
         if args.robot == "go2":
             from effinav.robots.go2 import DdsTransport, Go2Robot
 
-            robot = Go2Robot(DdsTransport(args.network_interface, args.dds_domain))
+            robot = Go2Robot(DdsTransport(args.network_interface, args.dds_domain),
+                             control)
             robot.connect()
     except BaseException:
         camera.close()

@@ -46,6 +46,24 @@ class Go2ControlConfig:
     rate_hz: float = 20.0
     """How often the driver re-sends the velocity command (the Go2 wants a steady stream)."""
 
+    def check(self) -> None:
+        """Raise ValueError naming the first setting that would make the robot misbehave
+        (a zero speed cap never finishes an action, a floor above its cap overshoots): these
+        come from ``--set go2.KEY=VALUE`` and must fail before anything moves."""
+        positive = ("turn_angle_deg", "forward_distance", "max_linear_speed",
+                    "max_angular_speed", "linear_gain", "angular_gain", "distance_tolerance",
+                    "angle_tolerance_deg", "watchdog_s", "action_timeout_s", "rate_hz")
+        for name in positive:
+            value = getattr(self, name)
+            if not value > 0:  # also catches NaN
+                raise ValueError(f"go2.{name} must be positive, got {value}")
+        for floor, cap in (("min_linear_speed", "max_linear_speed"),
+                           ("min_angular_speed", "max_angular_speed")):
+            low, high = getattr(self, floor), getattr(self, cap)
+            if not 0 <= low <= high:
+                raise ValueError(f"go2.{floor} must be in [0, go2.{cap}] = [0, {high}], "
+                                 f"got {low}")
+
 
 @dataclass(frozen=True)
 class Odometry:
@@ -88,6 +106,7 @@ class ActionController:
 
     def __init__(self, config: Go2ControlConfig | None = None):
         self.config = config or Go2ControlConfig()
+        self.config.check()
         self.action: Action | None = None
         self.reason = ""
         """Why the last action ended: reached, timeout, stale_odometry, stop."""
