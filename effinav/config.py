@@ -4,6 +4,12 @@ Every tunable lives in a dataclass with a docstring per field (the string litera
 field), grouped by section (``sim``, ``map``, ``agent``, ...). A run resolves its config from
 the defaults, then ``--config FILE.yaml``, then each ``--set section.key=value``, and stores
 the resolved result with its outputs so that any number can be traced back to its settings.
+
+A section says which values each setting may take in a class attribute ``BOUNDS`` (setting
+name -> :class:`Bound`) and, for rules between settings, a ``check()`` method raising
+:class:`SettingError`; :func:`check_settings` applies both to every section once the config
+is resolved, so a turn of 0 degrees or a negative step limit is one line naming the key, not
+a division by zero a hundred steps into a run.
 """
 
 from __future__ import annotations
@@ -12,6 +18,7 @@ import ast
 import dataclasses
 import inspect
 import json
+import math
 import textwrap
 import types
 import typing
@@ -23,6 +30,69 @@ import yaml
 
 class ConfigError(ValueError):
     """A configuration file or override that cannot be applied; the message names the key."""
+
+
+class SettingError(ValueError):
+    """Raised by a section's ``check()``: setting ``key`` (its name in the section) breaks a
+    rule stated by ``message`` ("must be below obstacle_max_height = 1.5, got 2.0")."""
+
+    def __init__(self, key: str, message: str) -> None:
+        super().__init__(f"{key} {message}")
+        self.key, self.message = key, message
+
+
+@dataclasses.dataclass(frozen=True)
+class Bound:
+    """The values a numeric setting may take: an interval, each end open or closed (a tuple
+    setting must have every item inside)."""
+
+    low: float = -math.inf
+    high: float = math.inf
+    low_open: bool = False
+    high_open: bool = False
+
+    def admits(self, value: float) -> bool:
+        """Whether ``value`` lies inside (NaN never does)."""
+        above = value > self.low if self.low_open else value >= self.low
+        below = value < self.high if self.high_open else value <= self.high
+        return bool(above and below)
+
+    def __str__(self) -> str:
+        if self.high == math.inf:
+            return f"must be {'>' if self.low_open else '>='} {self.low:g}"
+        return (f"must be in {'(' if self.low_open else '['}{self.low:g}, {self.high:g}"
+                f"{')' if self.high_open else ']'}")
+
+
+POSITIVE = Bound(0.0, low_open=True)
+NON_NEGATIVE = Bound(0.0)
+AT_LEAST_ONE = Bound(1.0)
+PROBABILITY = Bound(0.0, 1.0)
+
+
+def check_settings(config: Any, prefix: str = "") -> None:
+    """Raise ConfigError naming the first setting of ``config`` (and of its nested sections)
+    outside its section's ``BOUNDS`` or breaking its ``check()``; ``prefix`` is the section's
+    dotted key ("agent.map.") for the message."""
+    bounds = getattr(type(config), "BOUNDS", {})
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        key = f"{prefix}{f.name}"
+        if dataclasses.is_dataclass(value):
+            check_settings(value, f"{key}.")
+            continue
+        bound = bounds.get(f.name)
+        if bound is None:
+            continue
+        items = value if isinstance(value, (tuple, list)) else (value,)
+        if not all(bound.admits(v) for v in items):
+            raise ConfigError(f"config key {key!r} {bound}, got {value!r}")
+    check = getattr(config, "check", None)
+    if check is not None:
+        try:
+            check()
+        except SettingError as exc:
+            raise ConfigError(f"config key {prefix + exc.key!r} {exc.message}") from None
 
 
 def _field_types(cls: type) -> dict[str, Any]:
@@ -108,7 +178,8 @@ def apply_override(config: Any, assignment: str) -> None:
 
 
 def resolve(config: Any, path: str | Path | None = None, overrides: list[str] = ()) -> Any:
-    """Defaults <- YAML file <- overrides, in that order; returns the same object."""
+    """Defaults <- YAML file <- overrides, in that order, then :func:`check_settings`;
+    returns the same object."""
     if path is not None:
         path = Path(path)
         if not path.exists():
@@ -120,6 +191,7 @@ def resolve(config: Any, path: str | Path | None = None, overrides: list[str] = 
         apply_mapping(config, data)
     for assignment in overrides:
         apply_override(config, assignment)
+    check_settings(config)
     return config
 
 
@@ -150,14 +222,19 @@ def field_docs(cls: type) -> dict[str, str]:
 
 
 def describe(config: Any, prefix: str = "") -> list[tuple[str, Any, str]]:
-    """(dotted key, current value, docstring) for every leaf field, for ``effinav config``."""
+    """(dotted key, current value, docstring) for every leaf field, for ``effinav config``;
+    the docstring ends with the setting's bounds, where it has some."""
     rows = []
     docs = field_docs(type(config))
+    bounds = getattr(type(config), "BOUNDS", {})
     for f in dataclasses.fields(config):
         value = getattr(config, f.name)
         key = f"{prefix}{f.name}"
         if dataclasses.is_dataclass(value):
             rows.extend(describe(value, prefix=f"{key}."))
         else:
-            rows.append((key, value, docs.get(f.name, "")))
+            doc = docs.get(f.name, "")
+            if f.name in bounds:
+                doc = f"{doc} ({bounds[f.name]})".strip()
+            rows.append((key, value, doc))
     return rows

@@ -7,9 +7,11 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 from effinav.agents.effinav_agent import EffiNavConfig
 from effinav.agents.exploring import AgentConfig
+from effinav.config import AT_LEAST_ONE, POSITIVE, Bound
 from effinav.perception.gt_detector import GroundTruthDetectorConfig
 from effinav.robots.go2_control import Go2ControlConfig
 from effinav.sim.config import SimConfig
@@ -22,6 +24,9 @@ class EpisodeConfig:
     success_distance: float = 1.0
     """An episode succeeds when the agent stops within this many metres of a goal instance's
     footprint (Habitat ObjectNav uses 1.0 m)."""
+
+    BOUNDS: ClassVar[dict[str, Bound]] = {"max_steps": AT_LEAST_ONE,
+                                          "success_distance": POSITIVE}
 
 
 @dataclass

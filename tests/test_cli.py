@@ -128,6 +128,8 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
     (["run", "--goal", "unicorn"], "unknown category"),
     (["run", "--set", "sim.nope=1"], "unknown config key 'sim.nope'"),
     (["run", "--set", "sim.width=0", "--max-steps", "2"], "width"),
+    (["run", "--set", "agent.turn_deg=0", "--max-steps", "2"],  # was a ZeroDivisionError
+     "config key 'agent.turn_deg' must be in (0, 180], got 0.0"),
     (["episodes", "info", "/nonexistent.json.gz"], "nonexistent"),
     (["episodes", "make", "--generated", "1", "--min-path-ratio", "0.9", "--out", "x.json.gz"],
      "min_path_ratio must be >= 1"),

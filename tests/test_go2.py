@@ -144,19 +144,17 @@ def test_controller_refuses_to_update_before_start():
 
 
 @pytest.mark.parametrize("setting, message", [
-    ({"max_linear_speed": 0.0}, "go2.max_linear_speed must be positive"),
-    ({"watchdog_s": -1.0}, "go2.watchdog_s must be positive"),
-    ({"rate_hz": float("nan")}, "go2.rate_hz must be positive"),
-    ({"min_angular_speed": 0.8}, "go2.min_angular_speed must be in [0, go2.max_angular_speed]"),
-    ({"min_linear_speed": -0.1}, "go2.min_linear_speed must be in [0, go2.max_linear_speed]"),
+    ({"max_linear_speed": 0.0}, "'go2.max_linear_speed' must be > 0, got 0.0"),
+    ({"watchdog_s": -1.0}, "'go2.watchdog_s' must be > 0, got -1.0"),
+    ({"rate_hz": float("nan")}, "'go2.rate_hz' must be > 0, got nan"),
+    ({"min_angular_speed": 0.8},
+     "'go2.min_angular_speed' must be at most max_angular_speed = 0.6, got 0.8"),
+    ({"min_linear_speed": -0.1}, "'go2.min_linear_speed' must be >= 0, got -0.1"),
 ])
 def test_a_controller_setting_that_would_misdrive_the_robot_is_refused(setting, message):
-    config = Go2ControlConfig(**setting)
     with pytest.raises(ValueError, match=re.escape(message)):
-        config.check()
-    with pytest.raises(ValueError, match=re.escape(message)):
-        ActionController(config)
-    Go2ControlConfig().check()  # the defaults are sound
+        ActionController(Go2ControlConfig(**setting))
+    ActionController(Go2ControlConfig())  # the defaults are sound
 
 
 def test_live_refuses_a_bad_go2_setting_before_opening_the_camera(tmp_path):
@@ -164,10 +162,10 @@ def test_live_refuses_a_bad_go2_setting_before_opening_the_camera(tmp_path):
         [sys.executable, "-m", "app.cli", "live", "--robot", "none",
          "--recording", str(tmp_path / "absent.mkv"), "--set", "go2.max_angular_speed=0"],
         cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=120)
-    assert result.returncode != 0
+    assert result.returncode == 2
     # the setting is named; the missing recording (opened next) is not reached
     assert result.stderr.strip().splitlines() == [
-        "effinav live: error: go2.max_angular_speed must be positive, got 0.0"]
+        "effinav live: error: config key 'go2.max_angular_speed' must be > 0, got 0.0"]
 
 
 # --- the DDS stack, against a fake Go2 process on the loopback interface -----------------

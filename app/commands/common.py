@@ -41,7 +41,7 @@ def resolve_run_config(args: argparse.Namespace):
     from effinav.config import resolve
     from effinav.settings import RunConfig
 
-    config = resolve(RunConfig(), args.config, args.overrides)
+    overrides = list(args.overrides)
     if getattr(args, "max_steps", None) is not None:
-        config.episode.max_steps = args.max_steps
-    return config
+        overrides.append(f"episode.max_steps={args.max_steps}")
+    return resolve(RunConfig(), args.config, overrides)

@@ -8,11 +8,9 @@ from __future__ import annotations
 
 import argparse
 
-from app.commands.common import add_config_args, add_parser
+from app.commands.common import add_config_args, add_parser, resolve_run_config
 from app.commands.run import run_from_args
 from app.sinks import add_sink_args
-from effinav.config import resolve
-from effinav.settings import RunConfig
 
 DEMO_AGENT = "effinav"
 
@@ -31,8 +29,7 @@ def register(sub) -> None:
 
 
 def main(args) -> int:
-    config = resolve(RunConfig(), args.config, args.overrides)
-    config.episode.max_steps = args.max_steps
+    config = resolve_run_config(args)
     run_args = argparse.Namespace(**vars(args), env="sim", agent=DEMO_AGENT, rooms=None,
                                   houses=None, assets=None, house_index=0, episodes=None,
                                   episode_id=None, goals=None, vlm="oracle", vlm_url=None,

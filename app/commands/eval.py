@@ -13,10 +13,8 @@ import os
 from pathlib import Path
 
 from app.agent_setup import add_agent_args
-from app.commands.common import add_config_args, add_parser
+from app.commands.common import add_config_args, add_parser, resolve_run_config
 from app.eval_worker import RECORD_MODES, EvalOptions
-from effinav.config import resolve
-from effinav.settings import RunConfig
 
 
 def register(sub) -> None:
@@ -62,9 +60,7 @@ def main(args) -> int:
     from app.evaluation import EvalRun, evaluate
     from effinav.episodes.habitat_files import read_episodes
 
-    config = resolve(RunConfig(), args.config, args.overrides)
-    if args.max_steps is not None:
-        config.episode.max_steps = args.max_steps
+    config = resolve_run_config(args)
     episodes = read_episodes(Path(args.episodes))
     if args.limit is not None:
         episodes = episodes[: args.limit]

@@ -60,7 +60,6 @@ def main(args) -> int:
     config = resolve_run_config(args)
     if args.allow_motion and args.robot == "none":
         raise ValueError("--allow-motion needs --robot go2")
-    config.go2.check()  # before the camera or the robot is touched
     agent = build_agent(args, config, has_ground_truth=False)
     setup = build_live_setup(args, config.go2)
     sinks = SinkOptions.from_args(args, default_name=f"live-{args.agent}-"

@@ -21,11 +21,13 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import ClassVar
 
 import cv2
 import numpy as np
 
 from effinav.agents.exploring import AgentConfig, ExplorationTarget, ExploringAgent
+from effinav.config import AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, Bound
 from effinav.perception.candidate_views import DIRECTIONS, numbered_images, view_candidates
 from effinav.perception.candidates import prune_explored
 from effinav.perception.check_image import render_check_image
@@ -67,6 +69,13 @@ class EffiNavConfig:
     use_look_around_views: bool = True
     """Right after a spin, offer module a the regions of four views (ahead, left, behind,
     right) instead of the current image only."""
+
+    BOUNDS: ClassVar[dict[str, Bound]] = {
+        "depth_threshold": POSITIVE, "fallback_thresholds": POSITIVE,
+        "min_region_fraction": Bound(0.0, 1.0, low_open=True), "prune_margin": NON_NEGATIVE,
+        "max_attempts": AT_LEAST_ONE, "destination_dilations": NON_NEGATIVE,
+        "check_image_size": Bound(64.0), "look_around_spacing": NON_NEGATIVE,
+    }
 
 
 class EffiNavAgent(ExploringAgent):

@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import cv2
 import numpy as np
@@ -19,6 +20,7 @@ import numpy as np
 from effinav.agents.base import Agent
 from effinav.agents.memory import ObjectMemory
 from effinav.agents.navigator import Navigator
+from effinav.config import AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, Bound
 from effinav.mapping.config import MapConfig
 from effinav.mapping.frontiers import find_frontiers, nearest_frontier
 from effinav.mapping.topdown import TopDownMap
@@ -95,6 +97,17 @@ class AgentConfig:
     """Detections of one category closer than this (metres) are remembered as one object."""
     map: MapConfig = field(default_factory=MapConfig)
     """The agent's top-down map."""
+
+    BOUNDS: ClassVar[dict[str, Bound]] = {
+        "spin_turns": NON_NEGATIVE, "turn_deg": Bound(0.0, 180.0, low_open=True),
+        "body_radius": POSITIVE, "clearance": NON_NEGATIVE, "reach_distance": POSITIVE,
+        "stop_distance_max": NON_NEGATIVE, "stop_detour": NON_NEGATIVE,
+        "redetect_every": AT_LEAST_ONE, "redecide_every": AT_LEAST_ONE,
+        "replan_every": AT_LEAST_ONE, "squeeze_steps": AT_LEAST_ONE,
+        "look_around_spacing": NON_NEGATIVE, "frontier_min_size": AT_LEAST_ONE,
+        "frontier_reach": POSITIVE, "max_idle_decisions": AT_LEAST_ONE,
+        "memory_every": AT_LEAST_ONE, "memory_merge_distance": NON_NEGATIVE,
+    }
 
 
 def plannable(topdown: TopDownMap, radius: float) -> np.ndarray:

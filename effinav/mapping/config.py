@@ -3,6 +3,16 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
+
+from effinav.config import (
+    AT_LEAST_ONE,
+    NON_NEGATIVE,
+    POSITIVE,
+    Bound,
+    SettingError,
+    check_settings,
+)
 
 
 @dataclass
@@ -38,25 +48,17 @@ class MapConfig:
     """When the camera's range leaves the grid, the grid grows by this much beyond what is
     needed on that side, so that growing (a copy of every layer) stays rare."""
 
+    BOUNDS: ClassVar[dict[str, Bound]] = {
+        "resolution": POSITIVE, "obstacle_min_height": NON_NEGATIVE,
+        "obstacle_max_height": POSITIVE, "max_range": POSITIVE, "explored_range": POSITIVE,
+        "pixel_stride": AT_LEAST_ONE, "clear_ratio": POSITIVE, "miss_margin": NON_NEGATIVE,
+        "initial_size": POSITIVE, "growth_margin": NON_NEGATIVE,
+    }
+
+    def check(self) -> None:
+        if self.obstacle_min_height >= self.obstacle_max_height:
+            raise SettingError("obstacle_min_height", "must be below obstacle_max_height = "
+                               f"{self.obstacle_max_height:g}, got {self.obstacle_min_height:g}")
+
     def __post_init__(self) -> None:
-        if self.resolution <= 0:
-            raise ValueError(f"map resolution must be positive, got {self.resolution}")
-        if not 0 <= self.obstacle_min_height < self.obstacle_max_height:
-            raise ValueError(
-                "map obstacle band must satisfy 0 <= obstacle_min_height < obstacle_max_height, "
-                f"got {self.obstacle_min_height}..{self.obstacle_max_height}"
-            )
-        if self.max_range <= 0 or self.explored_range <= 0:
-            raise ValueError(
-                f"map max_range and explored_range must be positive, got {self.max_range}, "
-                f"{self.explored_range}"
-            )
-        if self.pixel_stride < 1:
-            raise ValueError(f"map pixel_stride must be >= 1, got {self.pixel_stride}")
-        if self.clear_ratio <= 0:
-            raise ValueError(f"map clear_ratio must be positive, got {self.clear_ratio}")
-        if self.initial_size <= 0 or self.growth_margin < 0:
-            raise ValueError(
-                f"map initial_size must be positive and growth_margin >= 0, got "
-                f"{self.initial_size}, {self.growth_margin}"
-            )
+        check_settings(self, "map.")

@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import zlib
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
+from effinav.config import NON_NEGATIVE, POSITIVE, PROBABILITY, Bound
 from effinav.sim.categories import CATEGORIES, canonical_category, category_index
 from effinav.trace import Detection
 from effinav.types import Observation
@@ -49,6 +51,10 @@ class GroundTruthDetectorConfig:
     """Probability that a given instance of a look-alike category is reported as the goal."""
     seed: int = 0
     """Seed of the miss and confusion draws."""
+
+    BOUNDS: ClassVar[dict[str, Bound]] = {"min_pixels": NON_NEGATIVE, "max_depth": POSITIVE,
+                                          "miss_rate": PROBABILITY,
+                                          "confusion_rate": PROBABILITY}
 
 
 class GroundTruthDetector:

@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
+from effinav.config import NON_NEGATIVE, POSITIVE, Bound, SettingError, check_settings
 from effinav.types import Action, Pose, wrap_angle
 
 
@@ -46,23 +48,22 @@ class Go2ControlConfig:
     rate_hz: float = 20.0
     """How often the driver re-sends the velocity command (the Go2 wants a steady stream)."""
 
+    BOUNDS: ClassVar[dict[str, Bound]] = {
+        "turn_angle_deg": POSITIVE, "forward_distance": POSITIVE,
+        "max_linear_speed": POSITIVE, "max_angular_speed": POSITIVE,
+        "min_linear_speed": NON_NEGATIVE, "min_angular_speed": NON_NEGATIVE,
+        "linear_gain": POSITIVE, "angular_gain": POSITIVE, "distance_tolerance": POSITIVE,
+        "angle_tolerance_deg": POSITIVE, "watchdog_s": POSITIVE, "action_timeout_s": POSITIVE,
+        "rate_hz": POSITIVE,
+    }
+    """A zero speed cap never finishes an action, a zero watchdog stops every one."""
+
     def check(self) -> None:
-        """Raise ValueError naming the first setting that would make the robot misbehave
-        (a zero speed cap never finishes an action, a floor above its cap overshoots): these
-        come from ``--set go2.KEY=VALUE`` and must fail before anything moves."""
-        positive = ("turn_angle_deg", "forward_distance", "max_linear_speed",
-                    "max_angular_speed", "linear_gain", "angular_gain", "distance_tolerance",
-                    "angle_tolerance_deg", "watchdog_s", "action_timeout_s", "rate_hz")
-        for name in positive:
-            value = getattr(self, name)
-            if not value > 0:  # also catches NaN
-                raise ValueError(f"go2.{name} must be positive, got {value}")
         for floor, cap in (("min_linear_speed", "max_linear_speed"),
                            ("min_angular_speed", "max_angular_speed")):
             low, high = getattr(self, floor), getattr(self, cap)
-            if not 0 <= low <= high:
-                raise ValueError(f"go2.{floor} must be in [0, go2.{cap}] = [0, {high}], "
-                                 f"got {low}")
+            if low > high:  # the floor would push the robot past its cap
+                raise SettingError(floor, f"must be at most {cap} = {high:g}, got {low:g}")
 
 
 @dataclass(frozen=True)
@@ -106,7 +107,7 @@ class ActionController:
 
     def __init__(self, config: Go2ControlConfig | None = None):
         self.config = config or Go2ControlConfig()
-        self.config.check()
+        check_settings(self.config, "go2.")  # refuse to drive with bad limits
         self.action: Action | None = None
         self.reason = ""
         """Why the last action ended: reached, timeout, stale_odometry, stop."""

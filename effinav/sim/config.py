@@ -3,6 +3,16 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
+
+from effinav.config import (
+    AT_LEAST_ONE,
+    NON_NEGATIVE,
+    POSITIVE,
+    PROBABILITY,
+    Bound,
+    SettingError,
+)
 
 
 @dataclass
@@ -39,3 +49,18 @@ class SimConfig:
     """Cell size of the navigable grid in metres."""
     seed: int = 0
     """Seed of the sensor and odometry noise."""
+
+    BOUNDS: ClassVar[dict[str, Bound]] = {
+        "width": AT_LEAST_ONE, "height": AT_LEAST_ONE,
+        "hfov_deg": Bound(0.0, 180.0, low_open=True, high_open=True),
+        "camera_height": POSITIVE, "camera_pitch_deg": Bound(-90.0, 90.0, True, True),
+        "depth_min": NON_NEGATIVE, "depth_max": POSITIVE, "depth_noise_std": NON_NEGATIVE,
+        "depth_dropout": PROBABILITY, "forward_step": POSITIVE,
+        "turn_deg": Bound(0.0, 180.0, low_open=True), "body_radius": POSITIVE,
+        "odometry_noise_std": NON_NEGATIVE, "nav_resolution": POSITIVE,
+    }
+
+    def check(self) -> None:
+        if self.depth_min >= self.depth_max:
+            raise SettingError("depth_min", f"must be below depth_max = {self.depth_max:g}, "
+                                            f"got {self.depth_min:g}")

@@ -1,0 +1,94 @@
+"""Settings are checked once resolved: every numeric setting of every section has bounds, and a
+value outside them (from a YAML file or ``--set``) is one ConfigError naming the dotted key."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+
+import pytest
+
+from effinav.config import Bound, ConfigError, check_settings, describe, resolve
+from effinav.mapping.config import MapConfig
+from effinav.settings import RunConfig
+
+
+def numeric_settings(config, prefix=""):
+    """(dotted key, section class, field name, type hint) of every int / float / tuple setting."""
+    hints = typing.get_type_hints(type(config))
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        if dataclasses.is_dataclass(value):
+            yield from numeric_settings(value, f"{prefix}{f.name}.")
+        elif hints[f.name] in (int, float) or isinstance(value, tuple):
+            yield f"{prefix}{f.name}", type(config), f.name, hints[f.name]
+
+
+SETTINGS = list(numeric_settings(RunConfig()))
+
+
+def outside(bound: Bound) -> float:
+    """A value just outside ``bound`` (below its low end)."""
+    return bound.low if bound.low_open else bound.low - 1
+
+
+def test_the_defaults_pass_their_own_checks():
+    check_settings(RunConfig())
+
+
+def test_every_numeric_setting_declares_its_bounds():
+    """A new setting without bounds would let a nonsense value through to a crash mid-run."""
+    unbounded = [key for key, cls, name, _ in SETTINGS
+                 if name not in getattr(cls, "BOUNDS", {}) and not name.endswith("seed")]
+    assert not unbounded, f"settings without BOUNDS: {unbounded}"
+
+
+@pytest.mark.parametrize("key, cls, name, hint",
+                         [s for s in SETTINGS if s[2] in getattr(s[1], "BOUNDS", {})],
+                         ids=lambda s: s if isinstance(s, str) else "")
+def test_a_value_below_a_bound_is_refused_naming_the_key(key, cls, name, hint):
+    bound = cls.BOUNDS[name]
+    value = outside(bound)
+    text = f"[{value}]" if hint not in (int, float) else str(value)
+    with pytest.raises(ConfigError, match=rf"^config key '{key}' must be"):
+        resolve(RunConfig(), None, [f"{key}={text}"])
+    if bound.high != math.inf:  # and above the top, where there is one
+        with pytest.raises(ConfigError, match=rf"^config key '{key}' must be in"):
+            resolve(RunConfig(), None, [f"{key}={bound.high + 1}"])
+
+
+def test_nan_is_outside_every_bound():
+    with pytest.raises(ConfigError, match="'agent.reach_distance' must be > 0, got nan"):
+        resolve(RunConfig(), None, ["agent.reach_distance=.nan"])
+
+
+@pytest.mark.parametrize("overrides, message", [
+    (["sim.depth_min=6"], "'sim.depth_min' must be below depth_max = 5, got 6"),
+    (["agent.map.obstacle_min_height=1.5"],
+     "'agent.map.obstacle_min_height' must be below obstacle_max_height = 1.5, got 1.5"),
+    (["go2.max_linear_speed=0.04"],
+     "'go2.min_linear_speed' must be at most max_linear_speed = 0.04, got 0.05"),
+])
+def test_rules_between_settings_name_the_key(overrides, message):
+    with pytest.raises(ConfigError, match=message.replace(".", r"\.")):
+        resolve(RunConfig(), None, overrides)
+
+
+def test_a_yaml_file_is_checked_too(tmp_path):
+    path = tmp_path / "bad.yaml"
+    path.write_text("agent:\n  map:\n    pixel_stride: 0\n")
+    with pytest.raises(ConfigError, match="'agent.map.pixel_stride' must be >= 1, got 0"):
+        resolve(RunConfig(), path)
+
+
+def test_a_section_built_in_code_is_checked_on_construction():
+    with pytest.raises(ValueError, match="'map.resolution' must be > 0"):
+        MapConfig(resolution=0.0)
+
+
+def test_effinav_config_lists_each_settings_bounds():
+    rows = {key: doc for key, _, doc in describe(RunConfig())}
+    assert rows["agent.turn_deg"].endswith("(must be in (0, 180])")
+    assert rows["go2.watchdog_s"].endswith("(must be > 0)")
+    assert "must be" not in rows["sim.seed"]
