@@ -133,6 +133,7 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
     (["episodes", "info", "/nonexistent.json.gz"], "nonexistent"),
     (["episodes", "make", "--generated", "1", "--min-path-ratio", "0.9", "--out", "x.json.gz"],
      "min_path_ratio must be >= 1"),
+    (["episodes", "merge", "only.json.gz", "--out", "m.json.gz"], "needs two or more files"),
 ])
 def test_bad_input_is_one_clear_line(args, words, tmp_path):
     result = effinav(*args, "--out", str(tmp_path / "x.rrd")) if args[0] == "run" \
@@ -140,6 +141,19 @@ def test_bad_input_is_one_clear_line(args, words, tmp_path):
     assert result.returncode == 2, result.stdout + result.stderr
     assert words in result.stderr.lower() or words in result.stderr
     assert "Traceback" not in result.stderr
+
+
+def test_episodes_merge_pools_two_files_under_new_ids(tmp_path):
+    split = shared_path("habitat", "objectnav_hm3d_v2_val_mini", "val_mini.json.gz")
+    out = tmp_path / "both.json.gz"
+    result = effinav("episodes", "merge", str(split), str(split), "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    one = json.loads(effinav("episodes", "info", str(split), "--json").stdout)
+    both = json.loads(effinav("episodes", "info", str(out), "--json").stdout)
+    assert both["episodes"] == 2 * one["episodes"] > 0
+    assert both["categories"] == {k: 2 * v for k, v in one["categories"].items()}
+    refused = effinav("episodes", "merge", str(out), str(split), "--out", str(out))
+    assert refused.returncode == 2 and "one of the files to merge" in refused.stderr
 
 
 def test_config_set_and_file_resolve(tmp_path):

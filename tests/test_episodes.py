@@ -16,10 +16,12 @@ from effinav.episodes import (
     GoalInstance,
     ObjectNavEpisode,
     SceneUnavailableError,
+    ViewPoint,
     episodes_info,
     make_episodes,
     make_episodes_for_generated,
     make_episodes_for_procthor,
+    merge_episodes,
     read_episodes,
     resolve_scene,
     validate_episode,
@@ -252,6 +254,33 @@ def test_goal_key_collision_is_refused(tmp_path):
                          [GoalInstance(9, "bed", (4.0, 1.0, 0.3))])
     with pytest.raises(ValueError, match="separate files"):
         write_episodes(tmp_path / "x.json", [a, b])
+
+
+def test_merged_draws_keep_every_episode_apart_and_pool_view_points(made, tmp_path):
+    """Two draws of the same house number their episodes alike and sample the goal's view
+    points with their own seed; merged, both sets survive a write and a read."""
+    _, first = made
+    near, far = ViewPoint(Pose(1.0, 1.0, 0.0)), ViewPoint(Pose(2.0, 1.0, 0.5))
+    bed = GoalInstance(4, "bed", (1.5, 2.0, 0.3))
+    draw = [ObjectNavEpisode("0", "generated/5", Pose(0, 0, 0), "bed", 2.0,
+                             [dataclasses.replace(bed, view_points=(near,))])]
+    other = [ObjectNavEpisode("0", "generated/5", Pose(3, 0, 0), "bed", 3.0,
+                              [dataclasses.replace(bed, view_points=(far, near))])]
+    with pytest.raises(ValueError, match="separate files"):  # as they were
+        write_episodes(tmp_path / "x.json", draw + other)
+    merged = merge_episodes([first, draw, other])
+    assert [e.episode_id for e in merged] == (
+        [f"1-{e.episode_id}" for e in first] + ["2-0", "3-0"])
+    write_episodes(tmp_path / "merged.json.gz", merged)
+    back = read_episodes(tmp_path / "merged.json.gz")
+    renamed = [dataclasses.replace(e, episode_id=f"1-{e.episode_id}") for e in first]
+    assert_same_episodes(back[: len(first)], renamed)
+    assert [e.start_pose.x for e in back[-2:]] == [0.0, 3.0]
+    assert [e.goals[0].view_points for e in merged[-2:]] == [(near, far)] * 2
+    assert [[(vp.pose.x, vp.pose.y) for vp in e.goals[0].view_points] for e in back[-2:]] == (
+        [[(1.0, 1.0), (2.0, 1.0)]] * 2)  # yaws pass through a quaternion: compare places
+    with pytest.raises(ValueError, match="at least two"):
+        merge_episodes([first])
 
 
 def test_unknown_category_in_file_is_named(made, tmp_path):

@@ -1,4 +1,5 @@
-"""``effinav episodes make|info``: write ObjectNav episode files, and summarise any of them."""
+"""``effinav episodes make|merge|info``: write ObjectNav episode files, pool several into one,
+and summarise any of them."""
 
 from __future__ import annotations
 
@@ -46,6 +47,15 @@ def register(sub) -> None:
     make.add_argument("--out", required=True, metavar="FILE.json.gz", help="output file")
     make.set_defaults(handler=make_main)
 
+    merge = add_parser(
+        inner, "merge", "Pool several episode files into one, ids prefixed with the file's "
+        "place (2-14: episode 14 of the second file).",
+        "effinav episodes merge far0.json.gz far1.json.gz far2.json.gz --out far-all.json.gz",
+    )
+    merge.add_argument("paths", nargs="+", metavar="FILE", help="episode files, two or more")
+    merge.add_argument("--out", required=True, metavar="FILE.json.gz", help="output file")
+    merge.set_defaults(handler=merge_main)
+
     info = add_parser(inner, "info", "Count the episodes, scenes and categories of a file.",
                       "effinav episodes info eps.json.gz --json")
     info.add_argument("path", help="episode file (.json or .json.gz), or a Habitat split folder")
@@ -76,6 +86,20 @@ def make_main(args) -> int:
         )
     write_episodes(Path(args.out), episodes)
     print(f"wrote {len(episodes)} episodes to {args.out}")
+    return 0
+
+
+def merge_main(args) -> int:
+    from effinav.episodes import merge_episodes, read_episodes, write_episodes
+
+    out = Path(args.out)
+    if len(args.paths) < 2:
+        raise ValueError(f"episodes merge needs two or more files, got {len(args.paths)}")
+    if any(Path(p).resolve() == out.resolve() for p in args.paths):
+        raise ValueError(f"--out {out} is one of the files to merge; write to a new file")
+    episodes = merge_episodes([read_episodes(Path(p)) for p in args.paths])
+    write_episodes(out, episodes)
+    print(f"wrote {len(episodes)} episodes from {len(args.paths)} files to {out}")
     return 0
 
 

@@ -4,7 +4,13 @@ Habitat's y-up coordinates are converted at this package's border (habitat_frame
 it hands out is in effinav's z-up world frame.
 """
 
-from effinav.episodes.habitat_files import episodes_info, goals_key, read_episodes, write_episodes
+from effinav.episodes.habitat_files import (
+    episodes_info,
+    goals_key,
+    merge_episodes,
+    read_episodes,
+    write_episodes,
+)
 from effinav.episodes.maker import (
     make_episodes,
     make_episodes_for_generated,
@@ -30,6 +36,7 @@ __all__ = [
     "make_episodes",
     "make_episodes_for_generated",
     "make_episodes_for_procthor",
+    "merge_episodes",
     "procthor_scene_id",
     "read_episodes",
     "resolve_scene",

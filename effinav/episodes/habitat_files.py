@@ -11,6 +11,7 @@ only place (with habitat_frame and goat) that sees Habitat coordinates.
 
 from __future__ import annotations
 
+import dataclasses
 import gzip
 import json
 import math
@@ -26,7 +27,7 @@ from effinav.episodes.habitat_frame import (
     yaw_from_habitat,
     yaw_to_habitat,
 )
-from effinav.episodes.model import GoalInstance, ObjectNavEpisode
+from effinav.episodes.model import GoalInstance, ObjectNavEpisode, ViewPoint
 from effinav.sim.categories import CATEGORY_INFO, category_index
 from effinav.types import Pose
 
@@ -80,6 +81,39 @@ def read_episodes(path) -> list[ObjectNavEpisode]:
         }
         episodes += [_episode_from_habitat(e, goals_by_key, categories) for e in doc["episodes"]]
     return episodes
+
+
+def merge_episodes(sets: list[list[ObjectNavEpisode]]) -> list[ObjectNavEpisode]:
+    """Several episode sets as one, each id prefixed with its set's place from 1 ("2-14" is
+    episode 14 of the second set). Draws from the same houses number their episodes alike
+    (``0`` .. ``56`` in each), and a run keys its results by scene and id, so without the
+    prefix a pooled evaluation would mix up or drop episodes; the prefix also says which
+    draw each came from.
+
+    A file holds one goal list per scene and category (Habitat's ``goals_by_category``), but
+    the maker samples each goal's view points with the draw's seed, so two draws list the
+    same goal with other view points: the merged goal keeps them all, in order, each once
+    (they are all reachable places within the success distance). Success in the built-in
+    simulator goes by the footprint, not the view points, so no score changes."""
+    if len(sets) < 2:
+        raise ValueError(f"merging needs at least two episode sets, got {len(sets)}")
+    view_points: dict[tuple[str, str, int], list[ViewPoint]] = {}
+    for episodes in sets:
+        for episode in episodes:
+            for goal in episode.goals:
+                pooled = view_points.setdefault(
+                    (goals_key(episode.scene_id, goal.object_category), goal.object_category,
+                     goal.object_id), [])
+                pooled += [vp for vp in goal.view_points if vp not in pooled]
+
+    def pooled_goal(episode: ObjectNavEpisode, goal: GoalInstance) -> GoalInstance:
+        key = (goals_key(episode.scene_id, goal.object_category), goal.object_category,
+               goal.object_id)
+        return dataclasses.replace(goal, view_points=tuple(view_points[key]))
+
+    return [dataclasses.replace(episode, episode_id=f"{k}-{episode.episode_id}",
+                                goals=[pooled_goal(episode, g) for g in episode.goals])
+            for k, episodes in enumerate(sets, start=1) for episode in episodes]
 
 
 def write_episodes(path, episodes: list[ObjectNavEpisode]) -> None:
