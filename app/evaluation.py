@@ -24,6 +24,7 @@ from effinav.eval.plots import write_plots
 from effinav.eval.report import render_report
 from effinav.eval.results import RESULTS_FILE, ResultsWriter, load_results, result_key
 from effinav.eval.summary import summarize_run
+from effinav.settings import RunConfig
 
 RUN_FILE = "run.json"
 STAND_IN_VLMS = {"oracle": "offline ground-truth stand-in (reads the simulator), not a real VLM"}
@@ -112,13 +113,25 @@ def _prepare(run: EvalRun, info: dict) -> list[dict]:
     if run_file.exists():
         before = json.loads(run_file.read_text())
         changed = [k for k in SAME_RUN_KEYS if k != "config" and before.get(k) != info.get(k)]
-        changed += [f"config {k}" for k in _differences(before.get("config"), info["config"])]
+        earlier = _with_defaults(before.get("config"), to_dict(RunConfig()))
+        changed += [f"config {k}" for k in _differences(earlier, info["config"])]
         if changed:
             raise ValueError(f"--resume: {run.out} holds a different run (changed: "
                              f"{', '.join(changed)}); choose another --out")
     else:
         run_file.write_text(json.dumps(info, indent=2) + "\n")
     return load_results(results, repair=True)
+
+
+def _with_defaults(config, defaults: dict):
+    """An earlier run's config dict with the settings added since filled in at their
+    defaults: a new setting at its default changes nothing, so it must not stop a resume."""
+    if not isinstance(config, dict) or not isinstance(defaults, dict):
+        return config
+    filled = dict(defaults)
+    for key, value in config.items():
+        filled[key] = _with_defaults(value, defaults.get(key))
+    return filled
 
 
 def _differences(a, b, prefix: str = "") -> list[str]:

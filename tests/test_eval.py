@@ -186,6 +186,21 @@ def test_a_new_or_a_different_run_refuses_a_folder_with_results(first_run, episo
 
 
 @pytest.mark.slow
+def test_a_run_from_before_a_setting_existed_resumes_unless_that_setting_changed(
+        first_run, episodes_file, tmp_path, capsys):
+    out = tmp_path / "older"
+    shutil.copytree(first_run[0], out)
+    info = json.loads((out / "run.json").read_text())
+    del info["config"]["go2"], info["config"]["agent"]["stop_detour"]  # added since, say
+    (out / "run.json").write_text(json.dumps(info))
+    args = ["eval", "--episodes", str(episodes_file), "--agent", "frontier",
+            "--max-steps", MAX_STEPS, "--out", str(out), "--resume"]
+    assert cli_main(args) == 0  # every episode is done: nothing reruns
+    assert cli_main([*args, "--set", "go2.watchdog_s=1"]) == 2
+    assert "different run (changed: config go2.watchdog_s)" in capsys.readouterr().err
+
+
+@pytest.mark.slow
 def test_compare_prints_both_runs_and_writes_nothing(first_run, tmp_path, capsys):
     a = first_run[0]
     b = tmp_path / "b"
