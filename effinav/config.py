@@ -148,7 +148,10 @@ def _coerce(value: Any, hint: Any, key: str) -> Any:
 def apply_mapping(config: Any, data: dict, prefix: str = "") -> None:
     """Apply a nested dict (from YAML) onto a config dataclass in place."""
     if not isinstance(data, dict):
-        raise ConfigError(f"config section {prefix or '<root>'!r} must be a mapping, got {data!r}")
+        where = f"config section {prefix.rstrip('.')!r}" if prefix else "a config"
+        shown = repr(data) if len(repr(data)) <= 60 else f"{repr(data)[:57]}..."
+        raise ConfigError(f"{where} must be a mapping of keys to values, got "
+                          f"{type(data).__name__} {shown}")
     hints = _field_types(type(config))
     names = {f.name for f in dataclasses.fields(config)}
     for key, value in data.items():
@@ -185,9 +188,12 @@ def resolve(config: Any, path: str | Path | None = None, overrides: list[str] = 
         if not path.exists():
             raise ConfigError(f"config file {path} does not exist")
         try:
-            data = yaml.safe_load(path.read_text()) or {}
-        except yaml.YAMLError as exc:
+            data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+        except (yaml.YAMLError, UnicodeDecodeError) as exc:
             raise ConfigError(f"config file {path} is not valid YAML: {exc}") from None
+        if not isinstance(data, dict):
+            raise ConfigError(f"config file {path} must be a mapping of sections (sim:, "
+                              f"agent:, ...), got {type(data).__name__}")
         apply_mapping(config, data)
     for assignment in overrides:
         apply_override(config, assignment)

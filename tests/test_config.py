@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import typing
 
 import pytest
@@ -92,3 +93,15 @@ def test_effinav_config_lists_each_settings_bounds():
     assert rows["agent.turn_deg"].endswith("(must be in (0, 180])")
     assert rows["go2.watchdog_s"].endswith("(must be > 0)")
     assert "must be" not in rows["sim.seed"]
+
+
+@pytest.mark.parametrize("content, message", [
+    (b"just a sentence\n", "config file {path} must be a mapping of sections"),
+    (b"sim: 3\n", "config section 'sim' must be a mapping of keys to values, got int 3"),
+    (b"\xff\xfe\x00binary", "config file {path} is not valid YAML"),
+])
+def test_a_config_file_of_the_wrong_shape_is_named(tmp_path, content, message):
+    path = tmp_path / "c.yaml"
+    path.write_bytes(content)
+    with pytest.raises(ConfigError, match=re.escape(message.format(path=path))):
+        resolve(RunConfig(), path)

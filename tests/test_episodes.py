@@ -283,6 +283,21 @@ def test_merged_draws_keep_every_episode_apart_and_pool_view_points(made, tmp_pa
         merge_episodes([first])
 
 
+@pytest.mark.parametrize("name, content, words", [
+    ("text.json", b"not json at all", "not valid JSON"),
+    ("torn.json.gz", gzip.compress(b'{"episodes": []}')[:-6], "not valid gzipped JSON"),
+    ("list.json", b"[1, 2]", "expected a JSON object with an 'episodes' list"),
+    ("other.json", b'{"scenes": 3}', "no 'episodes' list, and no content/ folder"),
+    ("latin1.json", '{"episodes": "\xe9"}'.encode("latin-1"), "not valid JSON"),
+])
+def test_a_file_that_is_not_an_episode_file_is_named(tmp_path, name, content, words):
+    path = tmp_path / name
+    path.write_bytes(content)
+    with pytest.raises(ValueError, match=f"{path} is not an episode file") as err:
+        read_episodes(path)
+    assert words in str(err.value)
+
+
 def test_unknown_category_in_file_is_named(made, tmp_path):
     _, episodes = made
     write_episodes(tmp_path / "e.json", episodes[:1])

@@ -401,6 +401,14 @@ def test_loading_by_path_and_index(shared_data, tmp_path):
     assert len(list(read_procthor_houses(listed))) == 2
     with pytest.raises(ValueError, match=r"lines.jsonl:3: not valid JSON"):
         list(read_procthor_houses(plain))
+    torn = tmp_path / "torn.jsonl.gz"  # a download cut short
+    torn.write_bytes(path.read_bytes()[:5000])
+    with pytest.raises(ValueError, match=r"torn.jsonl.gz: not readable as gzipped UTF-8 text"):
+        list(read_procthor_houses(torn))
+    binary = tmp_path / "assets.json"
+    binary.write_bytes(b"\xff\xd8\xff\xe0 a jpeg, say")
+    with pytest.raises(ValueError, match=r"assets.json: not valid JSON"):
+        load_asset_sizes(binary)
     sizes = load_asset_sizes(shared_data("procthor", "asset-database.json"))
     assert house_from_procthor(first, sizes, "plain").rooms
 

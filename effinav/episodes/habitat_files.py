@@ -68,6 +68,9 @@ def read_episodes(path) -> list[ObjectNavEpisode]:
         content = path.parent / "content"
         if not top.get("episodes") and content.is_dir():
             documents = [_load(p) for p in _episode_files(content)]
+        elif "episodes" not in top:
+            raise ValueError(f"{path} is not an episode file: it has no 'episodes' list, and "
+                             "no content/ folder of episode files lies beside it")
         known = top.get("category_to_task_category_id") or {}
     episodes = []
     for doc in documents:
@@ -79,7 +82,8 @@ def read_episodes(path) -> list[ObjectNavEpisode]:
             key: [_goal_from_habitat(g) for g in goals]
             for key, goals in (doc.get("goals_by_category") or {}).items()
         }
-        episodes += [_episode_from_habitat(e, goals_by_key, categories) for e in doc["episodes"]]
+        episodes += [_episode_from_habitat(e, goals_by_key, categories)
+                     for e in doc.get("episodes", [])]
     return episodes
 
 
@@ -200,11 +204,21 @@ def _episode_files(folder: Path) -> list[Path]:
 
 
 def _load(path: Path) -> dict:
+    """One episode document; ValueError naming the file when it is not one (not JSON, a torn
+    gzip, no ``episodes`` list), rather than a decoder's traceback."""
     with path.open("rb") as f:
         gzipped = f.read(2) == b"\x1f\x8b"
     opener = gzip.open if gzipped else open
-    with opener(path, "rt", encoding="utf-8") as f:
-        return json.load(f)
+    try:
+        with opener(path, "rt", encoding="utf-8") as f:
+            doc = json.load(f)
+    except (json.JSONDecodeError, UnicodeDecodeError, EOFError, OSError) as exc:
+        what = "gzipped JSON" if gzipped else "JSON"
+        raise ValueError(f"{path} is not an episode file: not valid {what} ({exc})") from None
+    if not isinstance(doc, dict) or not isinstance(doc.get("episodes", []), list):
+        raise ValueError(f"{path} is not an episode file: expected a JSON object with an "
+                         "'episodes' list")
+    return doc
 
 
 def _field(raw: dict, name: str, episode_id: str):

@@ -53,8 +53,8 @@ def load_asset_types(path: str | Path) -> dict[str, str]:
 def _read_assets(path: str | Path) -> list[dict]:
     path = Path(path)
     try:
-        database = json.loads(path.read_text())
-    except json.JSONDecodeError as error:
+        database = json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
         raise ValueError(f"{path}: not valid JSON ({error})") from None
     if not isinstance(database, dict):
         raise ValueError(f"{path}: expected an object of objectType -> assets")
@@ -73,28 +73,37 @@ def _read_assets(path: str | Path) -> list[dict]:
 
 def read_procthor_houses(path: str | Path) -> Iterator[dict]:
     """The houses of a JSON-lines file (plain or .gz), or of a single .json (a house or a
-    list of houses)."""
+    list of houses). A file that is not text (a torn download, a binary) is a ValueError
+    naming it, as a line that is not JSON is."""
     path = Path(path)
     opener = gzip.open if path.suffix == ".gz" else open
     single = path.name.removesuffix(".gz").endswith(".json")
     with opener(path, "rt", encoding="utf-8") as f:
-        if single:
-            try:
-                data = json.load(f)
-            except json.JSONDecodeError as error:
-                raise ValueError(f"{path}: not valid JSON ({error})") from None
-            houses = data if isinstance(data, list) else [data]
-            for i, house in enumerate(houses):
-                yield _house_dict(house, f"{path}: house {i}")
-            return
-        for line_number, line in enumerate(f, start=1):
-            if not line.strip():
-                continue
-            try:
-                house = json.loads(line)
-            except json.JSONDecodeError as error:
-                raise ValueError(f"{path}:{line_number}: not valid JSON ({error})") from None
-            yield _house_dict(house, f"{path}:{line_number}")
+        try:
+            yield from _houses_in(f, path, single)
+        except (EOFError, gzip.BadGzipFile, UnicodeDecodeError) as error:
+            kind = "gzipped UTF-8 text" if path.suffix == ".gz" else "UTF-8 text"
+            raise ValueError(f"{path}: not readable as {kind} ({error})") from None
+
+
+def _houses_in(f, path: Path, single: bool) -> Iterator[dict]:
+    if single:
+        try:
+            data = json.load(f)
+        except json.JSONDecodeError as error:
+            raise ValueError(f"{path}: not valid JSON ({error})") from None
+        houses = data if isinstance(data, list) else [data]
+        for i, house in enumerate(houses):
+            yield _house_dict(house, f"{path}: house {i}")
+        return
+    for line_number, line in enumerate(f, start=1):
+        if not line.strip():
+            continue
+        try:
+            house = json.loads(line)
+        except json.JSONDecodeError as error:
+            raise ValueError(f"{path}:{line_number}: not valid JSON ({error})") from None
+        yield _house_dict(house, f"{path}:{line_number}")
 
 
 def load_procthor_house(
