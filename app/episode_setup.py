@@ -14,6 +14,7 @@ import argparse
 from dataclasses import dataclass
 from pathlib import Path
 
+from app.commands.common import int_at_least
 from effinav.envs.base import Env
 from effinav.envs.sim_env import SimEnv
 from effinav.episodes.maker import make_episodes
@@ -40,13 +41,14 @@ def add_episode_args(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--goals", default=None,
                        help="multi-goal episode: comma-separated categories found in order, "
                             "e.g. bed,toilet,bed (the generated house holds every one)")
-    group.add_argument("--seed", type=int, default=0,
+    group.add_argument("--seed", type=int_at_least(0), default=0,
                        help="seed of the generated house and of the episode (default 0)")
     group.add_argument("--rooms", type=int, default=None,
                        help="number of rooms of the generated house (1-10, default: by seed)")
     group.add_argument("--houses", metavar="FILE", help="ProcTHOR houses .jsonl.gz")
     group.add_argument("--assets", metavar="FILE", help="ProcTHOR asset-database.json")
-    group.add_argument("--house-index", type=int, default=0, help="house of --houses to load")
+    group.add_argument("--house-index", type=int_at_least(0), default=0,
+                       help="house of --houses to load")
     group.add_argument("--episodes", metavar="FILE", help="episode file (Habitat schema)")
     group.add_argument("--episode-id", help="which episode of --episodes to run")
     group.add_argument("--recording", metavar="FILE.mkv",

@@ -98,6 +98,8 @@ def test_inspect_rejects_unknown_step_and_missing_file(recorded, tmp_path, capsy
     assert main(["inspect", str(recorded), "--step", "99", "--dump", str(tmp_path)]) == 2
     assert main(["inspect", str(tmp_path / "none.rrd")]) == 2
     assert "error" in capsys.readouterr().err
+    assert main(["inspect", str(recorded), "--step", "99"]) == 2  # not an empty report
+    assert "step 99 is not in" in capsys.readouterr().err
 
 
 def test_torn_tail_reads_up_to_the_last_whole_message(recorded, tmp_path):

@@ -134,6 +134,11 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
     (["episodes", "make", "--generated", "1", "--min-path-ratio", "0.9", "--out", "x.json.gz"],
      "min_path_ratio must be >= 1"),
     (["episodes", "merge", "only.json.gz", "--out", "m.json.gz"], "needs two or more files"),
+    (["run", "--seed", "-1"], "argument --seed: must be at least 0, got -1"),
+    (["eval", "--episodes", "e.json.gz", "--out", "o", "--workers", "0"],
+     "argument --workers: must be at least 1, got 0"),
+    (["episodes", "make", "--generated", "0", "--out", "x.json.gz"],
+     "argument --generated: must be at least 1, got 0"),
 ])
 def test_bad_input_is_one_clear_line(args, words, tmp_path):
     result = effinav(*args, "--out", str(tmp_path / "x.rrd")) if args[0] == "run" \

@@ -5,6 +5,19 @@ from __future__ import annotations
 import argparse
 
 
+def int_at_least(minimum: int):
+    """An argparse ``type``: an integer no smaller than ``minimum``. A smaller one is
+    argparse's one-line usage error naming the flag, not a failure deep in a seeded
+    generator ("expected non-negative integer") or an empty result."""
+    def integer(text: str) -> int:
+        value = int(text)  # not an integer: argparse says "invalid integer value"
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be at least {minimum}, got {value}")
+        return value
+
+    return integer
+
+
 def add_parser(sub, name: str, help_text: str, example: str) -> argparse.ArgumentParser:
     """A subcommand parser whose --help ends with a runnable example."""
     return sub.add_parser(

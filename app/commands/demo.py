@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-from app.commands.common import add_config_args, add_parser, resolve_run_config
+from app.commands.common import add_config_args, add_parser, int_at_least, resolve_run_config
 from app.commands.run import run_from_args
 from app.sinks import add_sink_args
 
@@ -20,7 +20,8 @@ def register(sub) -> None:
         sub, "demo", "Run a demo episode in a generated house and record it.",
         "effinav demo --seed 1   (then: rerun recordings/<file>.rrd, or add --serve)",
     )
-    parser.add_argument("--seed", type=int, default=3, help="house and episode seed (default 3)")
+    parser.add_argument("--seed", type=int_at_least(0), default=3,
+                        help="house and episode seed (default 3)")
     parser.add_argument("--goal", default="bed", help="goal category (default bed)")
     parser.add_argument("--max-steps", type=int, default=300, help="step limit (default 300)")
     add_sink_args(parser)

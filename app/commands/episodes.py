@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from app.commands.common import add_parser
+from app.commands.common import add_parser, int_at_least
 
 
 def register(sub) -> None:
@@ -25,11 +25,12 @@ def register(sub) -> None:
     )
     source = make.add_mutually_exclusive_group(required=True)
     source.add_argument("--houses", metavar="FILE", help="ProcTHOR houses .jsonl.gz")
-    source.add_argument("--generated", type=int, metavar="N",
+    source.add_argument("--generated", type=int_at_least(1), metavar="N",
                         help="use N procedurally generated houses (seeds 0..N-1)")
     make.add_argument("--assets", metavar="FILE", help="ProcTHOR asset-database.json")
-    make.add_argument("--per-house", type=int, default=1, help="episodes per house (default 1)")
-    make.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
+    make.add_argument("--per-house", type=int_at_least(1), default=1,
+                      help="episodes per house (default 1)")
+    make.add_argument("--seed", type=int_at_least(0), default=0, help="episode seed (default 0)")
     make.add_argument("--categories", help="comma-separated goal categories (default: all)")
     make.add_argument("--min-distance", type=float, default=1.0,
                       help="smallest geodesic distance, metres (default 1)")

@@ -13,7 +13,7 @@ import os
 from pathlib import Path
 
 from app.agent_setup import add_agent_args
-from app.commands.common import add_config_args, add_parser, resolve_run_config
+from app.commands.common import add_config_args, add_parser, int_at_least, resolve_run_config
 from app.eval_worker import RECORD_MODES, EvalOptions
 
 
@@ -25,7 +25,7 @@ def register(sub) -> None:
     parser.add_argument("--episodes", metavar="FILE", help="episode file (Habitat schema)")
     add_agent_args(parser)
     parser.add_argument("--out", metavar="DIR", help="output folder of the run")
-    parser.add_argument("--workers", type=int, default=None,
+    parser.add_argument("--workers", type=int_at_least(1), default=None,
                         help="parallel episodes (default: CPU cores; with --ray: cluster CPUs)")
     parser.add_argument("--resume", action="store_true",
                         help="continue the run in --out, skipping episodes already done")
@@ -34,10 +34,11 @@ def register(sub) -> None:
                              "(in DIR/recordings, default none)")
     parser.add_argument("--houses", metavar="FILE", help="ProcTHOR houses .jsonl.gz (or folder)")
     parser.add_argument("--assets", metavar="FILE", help="ProcTHOR asset-database.json")
-    parser.add_argument("--limit", type=int, default=None, help="only the first N episodes")
+    parser.add_argument("--limit", type=int_at_least(1), default=None,
+                        help="only the first N episodes")
     parser.add_argument("--max-steps", type=int, default=None,
                         help="step limit (default episode.max_steps = 500)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the random agent")
+    parser.add_argument("--seed", type=int_at_least(0), default=0, help="seed of the random agent")
     parser.add_argument("--ray", metavar="ADDRESS",
                         help="run on this Ray cluster (e.g. auto, or 10.0.0.5:6379; needs the "
                              "'ray' extra)")
@@ -54,9 +55,6 @@ def main(args) -> int:
     if not args.episodes or not args.out:
         raise ValueError("effinav eval needs --episodes FILE and --out DIR "
                          "(or --compare DIR_A DIR_B)")
-    for flag, value in (("--workers", args.workers), ("--limit", args.limit)):
-        if value is not None and value < 1:
-            raise ValueError(f"{flag} must be at least 1, got {value}")
     from app.evaluation import EvalRun, evaluate
     from effinav.episodes.habitat_files import read_episodes
 

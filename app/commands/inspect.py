@@ -62,6 +62,7 @@ def summarise(recording: Recording, step: int | None = None) -> dict:
     found = exchanges(recording)
     anomalies = events(recording)
     if step is not None:
+        _require_step(recording, step)
         found = [e for e in found if e["step"] == step]
         anomalies = [a for a in anomalies if a["step"] == step]
     return {
@@ -71,11 +72,16 @@ def summarise(recording: Recording, step: int | None = None) -> dict:
     }
 
 
-def dump_step(recording: Recording, step: int, folder: Path) -> list[str]:
-    """Write step ``step``'s VLM images and camera frame as PNG, and its exchanges as JSON."""
+def _require_step(recording: Recording, step: int) -> None:
+    """A step the recording does not hold is an error, not an empty report."""
     if step not in recording.steps():
         raise ValueError(f"step {step} is not in {recording.path} "
                          f"(it has steps {_span(recording.steps())})")
+
+
+def dump_step(recording: Recording, step: int, folder: Path) -> list[str]:
+    """Write step ``step``'s VLM images and camera frame as PNG, and its exchanges as JSON."""
+    _require_step(recording, step)
     folder.mkdir(parents=True, exist_ok=True)
     images = [(f"vlm_{name}", blob) for name, blob in vlm_images(recording, step)]
     rgb = camera_rgb(recording, step)
