@@ -260,6 +260,12 @@ def test_full_endpoint_url_and_temperature(server):
     assert decode_data_url(url).shape == (12, 16, 3)
 
 
+@pytest.mark.parametrize("url", ["notaurl", "127.0.0.1:8000/v1", "ftp://host/v1", "http://"])
+def test_an_address_that_is_not_http_is_refused_at_once(url):
+    with pytest.raises(ValueError, match="must be an http:// or https:// address"):
+        OpenAICompatibleVLM(url, model="m")
+
+
 def test_png_data_url_round_trips():
     image = rgb_image()
     np.testing.assert_array_equal(decode_data_url(image_data_url(image)), image)

@@ -16,6 +16,7 @@ import json
 import os
 import urllib.error
 import urllib.request
+from urllib.parse import urlsplit
 
 import cv2
 import numpy as np
@@ -57,6 +58,9 @@ class OpenAICompatibleVLM(VLM):
         super().__init__(timeout_s, max_retries, backoff_s)
         if image_format not in ("png", "jpeg"):
             raise ValueError(f"image_format must be 'png' or 'jpeg', got {image_format!r}")
+        if urlsplit(url).scheme not in ("http", "https") or not urlsplit(url).netloc:
+            raise ValueError(f"--vlm-url must be an http:// or https:// address such as "
+                             f"{DEFAULT_URL}, got {url!r}")
         url = url.rstrip("/")
         self.base_url = url.removesuffix("/chat/completions")
         self.model = model
