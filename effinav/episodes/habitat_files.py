@@ -101,19 +101,18 @@ def merge_episodes(sets: list[list[ObjectNavEpisode]]) -> list[ObjectNavEpisode]
     simulator goes by the footprint, not the view points, so no score changes."""
     if len(sets) < 2:
         raise ValueError(f"merging needs at least two episode sets, got {len(sets)}")
+    def key(episode: ObjectNavEpisode, goal: GoalInstance) -> tuple[str, str, int]:
+        return episode.scene_id, goal.object_category, goal.object_id  # the whole scene id
+
     view_points: dict[tuple[str, str, int], list[ViewPoint]] = {}
     for episodes in sets:
         for episode in episodes:
             for goal in episode.goals:
-                pooled = view_points.setdefault(
-                    (goals_key(episode.scene_id, goal.object_category), goal.object_category,
-                     goal.object_id), [])
+                pooled = view_points.setdefault(key(episode, goal), [])
                 pooled += [vp for vp in goal.view_points if vp not in pooled]
 
     def pooled_goal(episode: ObjectNavEpisode, goal: GoalInstance) -> GoalInstance:
-        key = (goals_key(episode.scene_id, goal.object_category), goal.object_category,
-               goal.object_id)
-        return dataclasses.replace(goal, view_points=tuple(view_points[key]))
+        return dataclasses.replace(goal, view_points=tuple(view_points[key(episode, goal)]))
 
     return [dataclasses.replace(episode, episode_id=f"{k}-{episode.episode_id}",
                                 goals=[pooled_goal(episode, g) for g in episode.goals])

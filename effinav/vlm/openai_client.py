@@ -58,7 +58,8 @@ class OpenAICompatibleVLM(VLM):
         super().__init__(timeout_s, max_retries, backoff_s)
         if image_format not in ("png", "jpeg"):
             raise ValueError(f"image_format must be 'png' or 'jpeg', got {image_format!r}")
-        if urlsplit(url).scheme not in ("http", "https") or not urlsplit(url).netloc:
+        parts = urlsplit(url)
+        if parts.scheme not in ("http", "https") or not parts.netloc:
             raise ValueError(f"--vlm-url must be an http:// or https:// address such as "
                              f"{DEFAULT_URL}, got {url!r}")
         url = url.rstrip("/")
