@@ -53,6 +53,13 @@ def test_bad_lines_are_named_by_number(tmp_path, bad_line, message):
         ReplayVLM(path)
 
 
+def test_a_file_that_is_not_text_is_named(tmp_path):
+    path = tmp_path / "answers.jsonl"
+    path.write_bytes(b'{"answer": "1"}\n\xff\xd8\xff binary')
+    with pytest.raises(ValueError, match=r"answers.jsonl: not UTF-8 text"):
+        ReplayVLM(path)
+
+
 def test_replay_needs_a_file():
     with pytest.raises(ValueError, match="replay:FILE"):
         make_vlm("replay")

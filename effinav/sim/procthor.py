@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from effinav.jsonlines import json_lines
 from effinav.polygon import distance_to_edges, distance_to_polygon
 from effinav.sim import categories as cat
 from effinav.sim.house import Box, House, HouseObject, Room, Wall
@@ -96,13 +97,7 @@ def _houses_in(f, path: Path, single: bool) -> Iterator[dict]:
         for i, house in enumerate(houses):
             yield _house_dict(house, f"{path}: house {i}")
         return
-    for line_number, line in enumerate(f, start=1):
-        if not line.strip():
-            continue
-        try:
-            house = json.loads(line)
-        except json.JSONDecodeError as error:
-            raise ValueError(f"{path}:{line_number}: not valid JSON ({error})") from None
+    for line_number, house in json_lines(f, path):
         yield _house_dict(house, f"{path}:{line_number}")
 
 

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from effinav.jsonlines import json_lines
 from effinav.vlm.base import VLM, VLMError
 
 
@@ -22,17 +23,11 @@ def read_replay_file(path: str | Path) -> list[str]:
     path = Path(path)
     answers = []
     with path.open(encoding="utf-8") as lines:
-        for number, line in enumerate(lines, start=1):
-            if not line.strip():
-                continue
-            try:
-                record = json.loads(line)
-            except json.JSONDecodeError as exc:
-                raise ValueError(f"{path}:{number}: not valid JSON ({exc.msg})") from None
+        for number, record in json_lines(lines, path):
             if not isinstance(record, dict) or not isinstance(record.get("answer"), str):
                 raise ValueError(
                     f'{path}:{number}: expected an object like {{"answer": "..."}}, '
-                    f"got {line.strip()}"
+                    f"got {json.dumps(record)[:200]}"
                 )
             answers.append(record["answer"])
     return answers
