@@ -57,11 +57,18 @@ def _torn(exc: RuntimeError) -> bool:
 
 
 def _open(path: Path) -> tuple[RrdReader, list]:
-    """The reader and its recording stores (scanning the file when it has no footer)."""
+    """The reader and its recording stores (scanning the file when it has no footer). A file
+    that is no recording at all is a ValueError naming it; a torn one raises Rerun's
+    RuntimeError, which the callers recover from (:func:`_torn`)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # "no footer": expected of a killed run
-        reader = RrdReader(path)
-        return reader, reader.recordings()
+        try:
+            reader = RrdReader(path)
+            return reader, reader.recordings()
+        except RuntimeError as exc:
+            if _torn(exc):
+                raise
+            raise ValueError(f"{path} is not a readable Rerun recording ({exc})") from None
 
 
 def whole_messages_copy(path: Path, folder: Path) -> Path:

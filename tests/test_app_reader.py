@@ -100,6 +100,10 @@ def test_inspect_rejects_unknown_step_and_missing_file(recorded, tmp_path, capsy
     assert "error" in capsys.readouterr().err
     assert main(["inspect", str(recorded), "--step", "99"]) == 2  # not an empty report
     assert "step 99 is not in" in capsys.readouterr().err
+    text = tmp_path / "notes.rrd"
+    text.write_text("not a recording\n")
+    assert main(["inspect", str(text)]) == 2
+    assert "notes.rrd is not a readable Rerun recording" in capsys.readouterr().err
 
 
 def test_torn_tail_reads_up_to_the_last_whole_message(recorded, tmp_path):
