@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import re
+import socket
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -88,11 +89,12 @@ def open_recording(recording_id: str, options: SinkOptions, blueprint=None) -> r
     stream = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id)
     sinks: list = []
     if options.out is not None:
-        options.out.parent.mkdir(parents=True, exist_ok=True)
-        sinks.append(rr.FileSink(str(options.out)))
+        sinks.append(_file_sink(options.out))
     if options.connect:
         sinks.append(rr.GrpcSink(options.connect))
     if options.serve:
+        require_free_port(options.bind, options.grpc_port, "--grpc-port")
+        require_free_port("0.0.0.0", options.web_port, "--web-port")  # the viewer binds all
         sinks.append(
             rr.GrpcServerSink(
                 bind_ip=options.bind, port=options.grpc_port,
@@ -103,7 +105,10 @@ def open_recording(recording_id: str, options: SinkOptions, blueprint=None) -> r
         raise ValueError("no recording sink: give --out, --connect or --serve")
     # The default blueprint goes to every sink once; sending it again would store a second
     # blueprint in the file, and a viewer keeps any layout the user has changed since.
-    stream.set_sinks(*sinks, default_blueprint=blueprint)
+    try:
+        stream.set_sinks(*sinks, default_blueprint=blueprint)
+    except RuntimeError as exc:  # Rerun opens the file here: an unwritable --out
+        raise ValueError(f"cannot open the recording ({exc})") from None
     if options.serve:
         host = "127.0.0.1" if options.bind in ("0.0.0.0", "::") else options.bind
         rr.serve_web_viewer(
@@ -111,6 +116,33 @@ def open_recording(recording_id: str, options: SinkOptions, blueprint=None) -> r
             connect_to=f"rerun+http://{host}:{options.grpc_port}/proxy",
         )
     return stream
+
+
+def require_free_port(address: str, port: int, flag: str) -> None:
+    """A ValueError naming ``flag`` when ``port`` is taken: Rerun's servers only log a bind
+    failure on a thread, and the run dies later with "gRPC server thread shut down"."""
+    family = socket.AF_INET6 if ":" in address else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as a server would
+        try:
+            probe.bind((address, port))
+        except OSError as exc:
+            raise ValueError(f"{flag} {port} on {address} is not free ({exc.strerror}); "
+                             f"choose another port or stop what holds it") from None
+
+
+def _file_sink(out: Path) -> rr.FileSink:
+    """A file sink at ``out``, its folder made if missing; a folder, or a path that cannot be
+    written, is a ValueError naming it before any step runs."""
+    if out.is_dir():
+        raise ValueError(f"--out {out} is a folder; give a file name such as {out / 'run.rrd'}")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        with out.open("ab"):  # can it be written? (Rerun's FileSink then replaces it)
+            pass
+    except OSError as exc:
+        raise ValueError(f"cannot write the recording to {out} ({exc})") from None
+    return rr.FileSink(str(out))
 
 
 def serve_hint(options: SinkOptions) -> str:

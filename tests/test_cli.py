@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import socket
 import statistics
 import subprocess
 import sys
@@ -159,6 +160,28 @@ def test_episodes_merge_pools_two_files_under_new_ids(tmp_path):
     assert both["categories"] == {k: 2 * v for k, v in one["categories"].items()}
     refused = effinav("episodes", "merge", str(out), str(split), "--out", str(out))
     assert refused.returncode == 2 and "one of the files to merge" in refused.stderr
+
+
+def test_an_out_path_that_cannot_be_written_is_named_before_the_run(tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    for out, words in ((blocker / "x.rrd", "cannot write the recording to"),
+                       (tmp_path, "is a folder; give a file name")):
+        result = effinav("run", "--max-steps", "2", "--out", str(out))
+        assert result.returncode == 2 and words in result.stderr, result.stderr
+        assert "Traceback" not in result.stderr and "steps" not in result.stdout
+
+
+def test_a_serve_port_in_use_is_named_before_the_run():
+    with socket.socket() as holder:
+        holder.bind(("127.0.0.1", 0))
+        holder.listen()
+        port = holder.getsockname()[1]
+        result = effinav("run", "--max-steps", "2", "--no-save", "--serve",
+                         "--grpc-port", str(port), "--web-port", str(port + 1))
+    assert result.returncode == 2, result.stderr
+    assert f"--grpc-port {port} on 127.0.0.1 is not free" in result.stderr
+    assert "Traceback" not in result.stderr
 
 
 def test_config_set_and_file_resolve(tmp_path):

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from app.commands.common import add_parser
 from app.recording_reader import is_torn, whole_messages_copy
-from app.sinks import SinkOptions, serve_hint
+from app.sinks import SinkOptions, require_free_port, serve_hint
 
 VIEWER_STOP_S = 5.0
 """How long the viewer gets to exit after Ctrl-C before it is killed."""
@@ -57,6 +57,8 @@ def main(args) -> int:
             options = SinkOptions(bind=args.bind, grpc_port=args.grpc_port,
                                   web_port=args.web_port,
                                   server_memory_limit=args.server_memory_limit)
+            require_free_port(options.bind, options.grpc_port, "--grpc-port")
+            require_free_port(options.bind, options.web_port, "--web-port")
             command = [viewer_binary(), "--serve-web", "--bind", options.bind,
                        "--port", str(options.grpc_port),
                        "--web-viewer-port", str(options.web_port),
