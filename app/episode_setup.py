@@ -20,7 +20,7 @@ from effinav.envs.sim_env import SimEnv
 from effinav.episodes.maker import make_episodes
 from effinav.episodes.model import ObjectNavEpisode
 from effinav.episodes.scenes import generated_scene_id, procthor_scene_id, resolve_scene
-from effinav.settings import RunConfig
+from effinav.settings import RunConfig, require_matching_body
 from effinav.sim.categories import canonical_category
 from effinav.sim.house import House
 from effinav.vlm.oracle import RoomLookup, house_room_lookup
@@ -106,8 +106,13 @@ def build_episode(args: argparse.Namespace, config: RunConfig) -> EpisodeSetup:
     episode = made[0]
     episode.goal_categories = goals
     episode.info["generator"] = {"num_rooms": args.rooms, "required_categories": goals}
-    env = SimEnv(house, config.sim, success_distance=config.episode.success_distance)
-    return EpisodeSetup(house, episode, env)
+    return EpisodeSetup(house, episode, sim_env(house, config))
+
+
+def sim_env(house: House, config: RunConfig) -> SimEnv:
+    """The built-in simulator for ``house``, once the agent's turn and step are its own."""
+    require_matching_body(config, "sim")
+    return SimEnv(house, config.sim, success_distance=config.episode.success_distance)
 
 
 def stored_episode_setup(episode: ObjectNavEpisode, houses, assets,
@@ -115,8 +120,7 @@ def stored_episode_setup(episode: ObjectNavEpisode, houses, assets,
     """The setup of an episode read from a file: its scene resolved (``houses`` / ``assets``
     for ProcTHOR scenes), a fresh SimEnv. Raises SceneUnavailableError for Habitat scenes."""
     house = resolve_scene(episode, houses, assets)
-    env = SimEnv(house, config.sim, success_distance=config.episode.success_distance)
-    return EpisodeSetup(house, episode, env)
+    return EpisodeSetup(house, episode, sim_env(house, config))
 
 
 def habitat_episode_setup(args: argparse.Namespace) -> EpisodeSetup:

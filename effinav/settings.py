@@ -11,7 +11,7 @@ from typing import ClassVar
 
 from effinav.agents.effinav_agent import EffiNavConfig
 from effinav.agents.exploring import AgentConfig
-from effinav.config import AT_LEAST_ONE, POSITIVE, Bound
+from effinav.config import AT_LEAST_ONE, POSITIVE, Bound, ConfigError
 from effinav.perception.gt_detector import GroundTruthDetectorConfig
 from effinav.robots.go2_control import Go2ControlConfig
 from effinav.sim.config import SimConfig
@@ -44,3 +44,23 @@ class RunConfig:
     go2: Go2ControlConfig = field(default_factory=Go2ControlConfig)
     """The Unitree Go2's discrete-action controller (``effinav live``): step sizes, speed
     limits, odometry watchdog and action timeout."""
+
+
+def require_matching_body(config: RunConfig, body: str) -> None:
+    """ConfigError unless the agent plans with the turn and step the body makes (``body``:
+    ``sim`` or ``go2``): with ``sim.turn_deg=15`` alone the agent would plan 30 degree turns
+    and spin half a circle, and nothing would say so."""
+    made = {"sim": (config.sim.turn_deg, config.sim.forward_step, "turn_deg", "forward_step"),
+            "go2": (config.go2.turn_angle_deg, config.go2.forward_distance, "turn_angle_deg",
+                    "forward_distance")}
+    if body not in made:
+        raise ValueError(f"unknown body {body!r}; expected one of {sorted(made)}")
+    turn, step, turn_key, step_key = made[body]
+    agent = config.agent
+    for key, value, planned, agent_key, what in (
+            (turn_key, turn, agent.turn_deg, "turn_deg", "turn"),
+            (step_key, step, agent.forward_step, "forward_step", "forward step")):
+        if abs(value - planned) > 1e-9:
+            raise ConfigError(f"config key '{body}.{key}' = {value:g} does not match "
+                              f"'agent.{agent_key}' = {planned:g}: the agent must plan with "
+                              f"the {what} the body makes; set both")

@@ -136,6 +136,8 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
      "min_path_ratio must be >= 1"),
     (["episodes", "merge", "only.json.gz", "--out", "m.json.gz"], "needs two or more files"),
     (["run", "--seed", "-1"], "argument --seed: must be at least 0, got -1"),
+    (["run", "--set", "sim.turn_deg=15", "--max-steps", "2"],  # the agent would plan 30
+     "'sim.turn_deg' = 15 does not match 'agent.turn_deg' = 30"),
     (["eval", "--episodes", "e.json.gz", "--out", "o", "--workers", "0"],
      "argument --workers: must be at least 1, got 0"),
     (["episodes", "make", "--generated", "0", "--out", "x.json.gz"],

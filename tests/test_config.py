@@ -12,7 +12,7 @@ import pytest
 
 from effinav.config import Bound, ConfigError, check_settings, describe, resolve
 from effinav.mapping.config import MapConfig
-from effinav.settings import RunConfig
+from effinav.settings import RunConfig, require_matching_body
 
 
 def numeric_settings(config, prefix=""):
@@ -105,3 +105,22 @@ def test_a_config_file_of_the_wrong_shape_is_named(tmp_path, content, message):
     path.write_bytes(content)
     with pytest.raises(ConfigError, match=re.escape(message.format(path=path))):
         resolve(RunConfig(), path)
+
+
+@pytest.mark.parametrize("body, overrides, message", [
+    ("sim", ["sim.turn_deg=15"],
+     "'sim.turn_deg' = 15 does not match 'agent.turn_deg' = 30: the agent must plan with the "
+     "turn the body makes"),
+    ("sim", ["sim.forward_step=0.1"], "'sim.forward_step' = 0.1 does not match"),
+    ("go2", ["go2.forward_distance=0.3"], "'go2.forward_distance' = 0.3 does not match"),
+    ("go2", ["go2.turn_angle_deg=20"], "'go2.turn_angle_deg' = 20 does not match"),
+])
+def test_the_agent_must_plan_with_the_bodys_turn_and_step(body, overrides, message):
+    config = resolve(RunConfig(), None, overrides)
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        require_matching_body(config, body)
+    other = "go2" if body == "sim" else "sim"
+    require_matching_body(config, other)  # the other body is not this run's
+    agent_side = [o.replace(f"{body}.", "agent.").replace("turn_angle_deg", "turn_deg")
+                  .replace("forward_distance", "forward_step") for o in overrides]
+    require_matching_body(resolve(RunConfig(), None, overrides + agent_side), body)

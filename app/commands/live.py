@@ -24,6 +24,7 @@ from app.commands.run import run_recorded
 from app.real_setup import RealSetup, real_episode, real_goal
 from app.sinks import SinkOptions, add_sink_args
 from effinav.robots.go2_control import Go2ControlConfig
+from effinav.settings import require_matching_body
 
 
 def register(sub) -> None:
@@ -60,6 +61,8 @@ def main(args) -> int:
     config = resolve_run_config(args)
     if args.allow_motion and args.robot == "none":
         raise ValueError("--allow-motion needs --robot go2")
+    if args.robot == "go2":
+        require_matching_body(config, "go2")
     agent = build_agent(args, config, has_ground_truth=False)
     setup = build_live_setup(args, config.go2)
     sinks = SinkOptions.from_args(args, default_name=f"live-{args.agent}-"

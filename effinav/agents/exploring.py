@@ -47,7 +47,12 @@ class AgentConfig:
     spin_turns: int = 12
     """Turns of the initial spin (12 x 30 degrees = 360)."""
     turn_deg: float = 30.0
-    """Angle of one turn action, degrees."""
+    """Angle of one turn action, degrees: the body's (``sim.turn_deg``, ``go2.turn_angle_deg``),
+    which a run checks; ``spin_turns`` times it should make 360."""
+    forward_step: float = 0.25
+    """Length of one move_forward, metres: the body's (``sim.forward_step``,
+    ``go2.forward_distance``), which a run checks. The planner tests each step against the
+    map with it."""
     body_radius: float = 0.18
     """Robot radius, metres."""
     clearance: float = 0.07
@@ -100,6 +105,7 @@ class AgentConfig:
 
     BOUNDS: ClassVar[dict[str, Bound]] = {
         "spin_turns": NON_NEGATIVE, "turn_deg": Bound(0.0, 180.0, low_open=True),
+        "forward_step": POSITIVE,
         "body_radius": POSITIVE, "clearance": NON_NEGATIVE, "reach_distance": POSITIVE,
         "stop_distance_max": NON_NEGATIVE, "stop_detour": NON_NEGATIVE,
         "redetect_every": AT_LEAST_ONE, "redecide_every": AT_LEAST_ONE,
@@ -158,7 +164,7 @@ class ExploringAgent(Agent):
         self.goal = goal
         if goal and goal not in self.remember:
             self.remember.append(goal)
-        follower = FollowerConfig(turn_deg=cfg.turn_deg)
+        follower = FollowerConfig(turn_deg=cfg.turn_deg, forward_step=cfg.forward_step)
         radius = cfg.body_radius + cfg.clearance
         self.explorer = Navigator(radius, follower, cfg.replan_every)
         self.approacher = Navigator(radius, follower, cfg.replan_every)
