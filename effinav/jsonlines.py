@@ -8,8 +8,9 @@ from pathlib import Path
 
 
 def json_lines(lines: Iterable[str], path: Path) -> Iterator[tuple[int, object]]:
-    """(line number from 1, parsed value) for each non-blank line; a line that is not JSON,
-    or a file that is not UTF-8 text, is a ValueError naming ``path`` and the line."""
+    """(line number from 1, parsed value) for each non-blank line. A line that is not JSON is
+    a ValueError naming ``path`` and the line; a file that is not UTF-8 text, one naming
+    ``path``."""
     try:
         for number, line in enumerate(lines, start=1):
             if not line.strip():
