@@ -89,7 +89,7 @@ def build_episode(args: argparse.Namespace, config: RunConfig) -> EpisodeSetup:
 
         return build_kinect_playback(args, config)
     if getattr(args, "env", None) == "habitat":
-        return habitat_episode_setup(args)
+        return habitat_episode_setup(args, config)
     if args.episodes:
         return stored_episode_setup(_stored_episode(args), args.houses, args.assets, config)
     goals = _goals(args)
@@ -123,17 +123,20 @@ def stored_episode_setup(episode: ObjectNavEpisode, houses, assets,
     return EpisodeSetup(house, episode, sim_env(house, config))
 
 
-def habitat_episode_setup(args: argparse.Namespace) -> EpisodeSetup:
+def habitat_episode_setup(args: argparse.Namespace, config: RunConfig) -> EpisodeSetup:
     """A stored episode in a HabitatEnv. The episode's scene files are checked before
     habitat-sim is imported, so that a wrong --scenes-dir is reported as such on machines
     without habitat-sim too."""
     if not args.episodes or not args.scenes_dir:
         raise ValueError("--env habitat needs --episodes FILE and --scenes-dir DIR")
-    from effinav.envs.habitat_env import HabitatEnv, scene_paths
+    from effinav.envs.habitat_env import HabitatConfig, HabitatEnv, scene_paths
 
     episode = _stored_episode(args)
     scene_paths(episode, args.scenes_dir)
-    return EpisodeSetup(None, episode, HabitatEnv(args.scenes_dir))
+    # habitat-sim's agent turns and steps as far as the agent plans with (its settings are
+    # not in the run config, so they follow the agent's rather than being checked against it)
+    body = HabitatConfig(turn_deg=config.agent.turn_deg, forward_step=config.agent.forward_step)
+    return EpisodeSetup(None, episode, HabitatEnv(args.scenes_dir, body))
 
 
 def _goals(args: argparse.Namespace) -> list[str]:

@@ -308,3 +308,29 @@ def test_goat_subtasks_have_view_points_for_every_goal():
             points = goal_view_points(episode, category)
             assert points.shape[1] == 3
             assert len(points) == sum(len(g.view_points) for g in episode.goals_of(category))
+
+
+def test_the_habitat_agent_turns_and_steps_as_the_agent_plans(monkeypatch, val_mini, tmp_path):
+    """HabitatConfig is not in the run config: `effinav run --env habitat` gives habitat-sim
+    the agent's turn and step, so `--set agent.turn_deg=15` changes both sides at once."""
+    import argparse
+
+    from app.episode_setup import habitat_episode_setup
+    from effinav.config import resolve
+    from effinav.settings import RunConfig
+
+    for name, module in _fake_habitat_sim().items():
+        monkeypatch.setitem(sys.modules, name, module)
+    episode = val_mini[0][0]
+    scene = tmp_path / episode.scene_id
+    scene.parent.mkdir(parents=True)
+    scene.write_bytes(b"")
+    config = resolve(RunConfig(), None, ["agent.turn_deg=15", "agent.spin_turns=24",
+                                         "agent.forward_step=0.2"])
+    args = argparse.Namespace(episodes=str(shared_path(*VAL_MINI, "val_mini.json.gz")),
+                              scenes_dir=str(tmp_path), episode_id=episode.episode_id)
+    setup = habitat_episode_setup(args, config)
+    setup.env.reset(setup.episode)
+    _, agent = setup.env._sim.configuration
+    assert agent.action_space["turn_left"].actuation.amount == 15.0
+    assert agent.action_space["move_forward"].actuation.amount == 0.2
