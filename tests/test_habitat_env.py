@@ -256,13 +256,20 @@ def _fake_habitat_sim():
     return {"habitat_sim": module, "habitat_sim.utils": utils, "habitat_sim.utils.common": common}
 
 
-def test_env_bookkeeping_with_a_stand_in_simulator(monkeypatch, val_mini, tmp_path):
+def _stand_in_scene(monkeypatch, val_mini, tmp_path):
+    """The stand-in habitat_sim installed, and an empty scene file for the first val_mini
+    episode under ``tmp_path``: (episode, scene path)."""
     for name, module in _fake_habitat_sim().items():
         monkeypatch.setitem(sys.modules, name, module)
     episode = val_mini[0][0]
     scene = tmp_path / episode.scene_id
     scene.parent.mkdir(parents=True)
     scene.write_bytes(b"")
+    return episode, scene
+
+
+def test_env_bookkeeping_with_a_stand_in_simulator(monkeypatch, val_mini, tmp_path):
+    episode, scene = _stand_in_scene(monkeypatch, val_mini, tmp_path)
     env = HabitatEnv(tmp_path)
     first = env.reset(episode)
     backend, agent = env._sim.configuration
@@ -319,12 +326,7 @@ def test_the_habitat_agent_turns_and_steps_as_the_agent_plans(monkeypatch, val_m
     from effinav.config import resolve
     from effinav.settings import RunConfig
 
-    for name, module in _fake_habitat_sim().items():
-        monkeypatch.setitem(sys.modules, name, module)
-    episode = val_mini[0][0]
-    scene = tmp_path / episode.scene_id
-    scene.parent.mkdir(parents=True)
-    scene.write_bytes(b"")
+    episode, _ = _stand_in_scene(monkeypatch, val_mini, tmp_path)
     config = resolve(RunConfig(), None, ["agent.turn_deg=15", "agent.spin_turns=24",
                                          "agent.forward_step=0.2"])
     args = argparse.Namespace(episodes=str(shared_path(*VAL_MINI, "val_mini.json.gz")),
