@@ -89,7 +89,7 @@ def open_recording(recording_id: str, options: SinkOptions, blueprint=None) -> r
     stream = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id)
     sinks: list = []
     if options.out is not None:
-        sinks.append(_file_sink(options.out))
+        sinks.append(file_sink(options.out))
     if options.connect:
         sinks.append(rr.GrpcSink(options.connect))
     if options.serve:
@@ -131,7 +131,7 @@ def require_free_port(address: str, port: int, flag: str) -> None:
                              f"choose another port or stop what holds it") from None
 
 
-def _file_sink(out: Path) -> rr.FileSink:
+def file_sink(out: Path) -> rr.FileSink:
     """A file sink at ``out``, its folder made if missing; a folder, or a path that cannot be
     written, is a ValueError naming it before any step runs."""
     if out.is_dir():

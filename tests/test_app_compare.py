@@ -65,3 +65,12 @@ def test_reader_sees_prefixed_runs_unchanged(runs, tmp_path):
                 for row in both.rows("b/vlm/ego/answer")]
     assert prefixed == [(step, parsed) for step, module, parsed in original if module == "ego"]
     assert outcome(Recording(runs[1]))["stop_reason"] == "max_steps"
+
+
+def test_an_out_that_cannot_be_written_is_named(runs, tmp_path, capsys):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    assert main(["compare", str(runs[0]), str(runs[1]), "--out", str(blocker / "ab.rrd")]) == 2
+    assert "cannot write the recording to" in capsys.readouterr().err
+    assert main(["compare", str(runs[0]), str(runs[1]), "--out", str(tmp_path)]) == 2
+    assert "is a folder" in capsys.readouterr().err

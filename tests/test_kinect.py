@@ -129,6 +129,15 @@ def test_recording_frames_decode_and_depth_is_registered(recording):
             640, 576)
 
 
+def test_a_file_that_is_no_kinect_recording_is_named(recording, tmp_path):
+    """The SDK's own error lines go to stdout, which is the bridge's channel: before they were
+    silenced, the first of them was read as a header ("Expecting ',' delimiter")."""
+    fake = tmp_path / "holiday.mkv"
+    fake.write_text("not a matroska file\n")
+    with pytest.raises(ValueError, match=r"holiday.mkv is not a readable Azure Kinect recording"):
+        kinect_bridge.open_kinect(fake)
+
+
 def test_playback_env_ends_the_clip_with_stop_iteration(recording):
     from effinav.envs.kinect_playback import KinectPlaybackEnv
     from effinav.types import Action, Pose

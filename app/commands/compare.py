@@ -18,7 +18,7 @@ import rerun as rr
 from app.blueprint import COMPARED_METRICS, compare_blueprint
 from app.commands.common import add_parser
 from app.recording_reader import Recording, actions, exchanges, last_scalar, outcome
-from app.sinks import APPLICATION_ID, safe_name
+from app.sinks import APPLICATION_ID, file_sink, safe_name
 
 SIDES = ("a", "b")
 SUMMARY_CONTENT = ["/agent/action", "/vlm/**", "/episode/outcome", "/metrics/path_length"]
@@ -97,10 +97,10 @@ def first_divergence(a: Recording, b: Recording) -> dict | None:
 
 def write_side_by_side(runs: tuple[Recording, Recording], summary: dict, out: Path) -> None:
     """Both runs under a/ and b/ in one .rrd, with the split blueprint and the summary."""
-    out.parent.mkdir(parents=True, exist_ok=True)
+    sink = file_sink(out)  # a folder or an unwritable path: one line, before any work
     ids = "-".join(safe_name(run.recording_id) for run in runs)
     stream = rr.RecordingStream(APPLICATION_ID, recording_id=f"compare/{ids}")
-    stream.set_sinks(rr.FileSink(str(out)), default_blueprint=compare_blueprint(*SIDES))
+    stream.set_sinks(sink, default_blueprint=compare_blueprint(*SIDES))
     for side, run in zip(SIDES, runs, strict=True):
         rr.send_chunks(
             [chunk.with_entity_path(f"/{side}{chunk.entity_path}") for chunk in run.chunks()

@@ -307,11 +307,16 @@ class KinectPlayback(_KinectSource):
             raise FileNotFoundError(f"Kinect recording {self.path} does not exist")
         pyk4a = import_pyk4a()
         playback = pyk4a.PyK4APlayback(self.path)
-        playback.open()
+        try:  # pyk4a's errors for a file that is no recording are K4A or JSON errors
+            playback.open()
+            conf = playback.configuration
+            calibration = playback.calibration
+        except Exception as exc:  # noqa: BLE001 - any of them means the same to the user
+            raise ValueError(f"{self.path} is not a readable Azure Kinect recording "
+                             f"({type(exc).__name__}: {exc})") from None
         self._playback = playback
-        conf = playback.configuration
         depth_size, colour_size = _sizes(conf["depth_mode"], conf["color_resolution"])
-        self._setup(playback.calibration, conf["color_format"], depth_size, colour_size)
+        self._setup(calibration, conf["color_format"], depth_size, colour_size)
         self._origin_usec = int(conf["start_timestamp_offset_usec"])
 
     def read(self) -> KinectFrame | None:

@@ -87,9 +87,17 @@ class KinectBridge:
             command += ["--recording", str(self.recording)]
         env = dict(os.environ, PYTHONPATH=os.pathsep.join(
             [str(PROJECT_ROOT), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep))
+        # The Kinect SDK logs its errors to stdout, which carries this bridge's headers and
+        # frames: one log line (a recording it cannot parse, a dropped frame) would be read
+        # as a header. Off; the worker's own errors still come back as error headers.
+        env["K4A_ENABLE_LOG_TO_STDOUT"] = "0"
         self._process = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                          stderr=subprocess.PIPE, env=env)
-        self.info = self._header("hello")
+        try:
+            self.info = self._header("hello")
+        except BaseException:
+            self.close()  # a recording it cannot open: the worker is not left behind
+            raise
 
     def read(self) -> KinectFrame | None:
         """The next frame, or None when a recording is over."""
