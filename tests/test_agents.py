@@ -7,7 +7,6 @@ and replay backends), with outcomes judged by the simulator's success rule.
 from __future__ import annotations
 
 import json
-from types import SimpleNamespace
 
 import numpy as np
 
@@ -268,7 +267,7 @@ def test_a_stop_beyond_the_stop_distance_says_how_far_it_is():
              0.96: ("done 1.04 m from it (stop distance 0.88 m)", "WARN")}
     for x, (reason, level) in cases.items():
         trace = StepTrace()
-        action = agent._stop_at_goal(SimpleNamespace(pose=Pose(x, 0.0, 0.0)), trace)
+        action = agent._stop_at_goal(agent.approacher.distance(Pose(x, 0.0, 0.0)), trace)
         assert action == Action.STOP and trace.mode == "stop"
         assert reason in trace.reason
         assert [e.level for e in trace.events if e.kind == "stop_short"] == (

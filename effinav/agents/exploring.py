@@ -267,13 +267,14 @@ class ExploringAgent(Agent):
             self._update_stop_distance(observation, free, trace)
             status = self.approacher.step(self.map, free, observation.pose,
                                           observation.collided, trace)
-            if status.state == "arrived" and self._one_step_short(observation):
-                trace.mode, trace.reason = "approach", (
-                    f"path done {self.approacher.distance(observation.pose):.2f} m from the "
-                    f"{self.goal}: one more step to within {self.approacher.reach:.2f} m")
-                return Action.MOVE_FORWARD
             if status.state == "arrived":
-                return self._stop_at_goal(observation, trace)
+                distance = self.approacher.distance(observation.pose)
+                if self._one_step_short(observation, distance):
+                    trace.mode, trace.reason = "approach", (
+                        f"path done {distance:.2f} m from the {self.goal}: one more step to "
+                        f"within {self.approacher.reach:.2f} m")
+                    return Action.MOVE_FORWARD
+                return self._stop_at_goal(distance, trace)
             if status.action is not None:
                 trace.mode, trace.reason = "approach", f"driving to the {self.goal}"
                 return status.action
@@ -319,14 +320,13 @@ class ExploringAgent(Agent):
                             f"{why}", "INFO")
         nav.reach = self._stop_reach = reach
 
-    def _stop_at_goal(self, observation: Observation, trace: StepTrace) -> Action:
-        """Stop where the approach ended, saying truthfully how far from the goal that is. The
+    def _stop_at_goal(self, distance: float, trace: StepTrace) -> Action:
+        """Stop where the approach ended, ``distance`` from the goal, saying so truthfully. The
         follower calls a path done within a step of its end, and the one extra step of
         ``_one_step_short`` goes straight ahead only, so a robot not facing the goal can stop
         beyond its stop distance; then an event says so, a warning beyond
         ``stop_distance_max`` (the furthest stop meant to be inside the success distance)."""
         reach = self.approacher.reach
-        distance = self.approacher.distance(observation.pose)
         trace.mode = "stop"
         if distance <= reach:
             trace.reason = f"within {reach:.2f} m of the {self.goal} region"
@@ -338,15 +338,15 @@ class ExploringAgent(Agent):
                     f"the {reach:.2f} m stop distance, where the path to it ended", level)
         return Action.STOP
 
-    def _one_step_short(self, observation: Observation) -> bool:
-        """Whether a relaxed approach ended a step short of its stop distance and one step
-        straight ahead, clear for the bare body, closes it. The follower calls a path done
-        within a step of its end: at the plain 0.75 m that still stops inside the success
-        distance (an extra step would only lengthen the path), at a relaxed 0.9 m it might
-        not."""
+    def _one_step_short(self, observation: Observation, distance: float) -> bool:
+        """Whether a relaxed approach that ended ``distance`` from the goal is a step short of
+        its stop distance, and one step straight ahead, clear for the bare body, closes it.
+        The follower calls a path done within a step of its end: at the plain 0.75 m that
+        still stops inside the success distance (an extra step would only lengthen the path),
+        at a relaxed 0.9 m it might not."""
         nav, pose = self.approacher, observation.pose
         if (nav.reach <= self.config.reach_distance or observation.collided
-                or nav.distance(pose) <= nav.reach):
+                or distance <= nav.reach):
             return False
         step = nav.follower.config.forward_step
         here = np.asarray(pose.xy, dtype=float)
