@@ -70,10 +70,22 @@ def test_nan_is_outside_every_bound():
      "'agent.map.obstacle_min_height' must be below obstacle_max_height = 1.5, got 1.5"),
     (["go2.max_linear_speed=0.04"],
      "'go2.min_linear_speed' must be at most max_linear_speed = 0.04, got 0.05"),
+    (["agent.turn_deg=15"],  # the default 12 turns would spin half a circle
+     "'agent.spin_turns' = 12 turns of agent.turn_deg = 15 make 180 degrees, not a full look "
+     "around; set agent.spin_turns=24 (or 0 for no spin)"),
 ])
 def test_rules_between_settings_name_the_key(overrides, message):
-    with pytest.raises(ConfigError, match=message.replace(".", r"\.")):
+    with pytest.raises(ConfigError, match=re.escape(message)):
         resolve(RunConfig(), None, overrides)
+
+
+@pytest.mark.parametrize("overrides", [
+    ["agent.turn_deg=15", "agent.spin_turns=24"], ["agent.turn_deg=15", "agent.spin_turns=0"],
+    ["agent.turn_deg=7", "agent.spin_turns=52"],  # 364 degrees: turns come whole
+])
+def test_a_spin_of_at_least_a_full_circle_or_none_is_accepted(overrides):
+    config = resolve(RunConfig(), None, overrides)
+    assert config.agent.spin_turns * config.agent.turn_deg in (0, 360, 364)
 
 
 def test_a_yaml_file_is_checked_too(tmp_path):
@@ -123,4 +135,6 @@ def test_the_agent_must_plan_with_the_bodys_turn_and_step(body, overrides, messa
     require_matching_body(config, other)  # the other body is not this run's
     agent_side = [o.replace(f"{body}.", "agent.").replace("turn_angle_deg", "turn_deg")
                   .replace("forward_distance", "forward_step") for o in overrides]
-    require_matching_body(resolve(RunConfig(), None, overrides + agent_side), body)
+    turns = [float(o.split("=")[1]) for o in agent_side if o.startswith("agent.turn_deg=")]
+    spin = [f"agent.spin_turns={math.ceil(360 / t)}" for t in turns]  # still a full circle
+    require_matching_body(resolve(RunConfig(), None, overrides + agent_side + spin), body)

@@ -10,6 +10,7 @@ modules a-c).
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from dataclasses import dataclass, field
 from typing import ClassVar
@@ -20,7 +21,7 @@ import numpy as np
 from effinav.agents.base import Agent
 from effinav.agents.memory import ObjectMemory
 from effinav.agents.navigator import Navigator
-from effinav.config import AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, Bound
+from effinav.config import AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, Bound, SettingError
 from effinav.mapping.config import MapConfig
 from effinav.mapping.frontiers import find_frontiers, nearest_frontier
 from effinav.mapping.topdown import TopDownMap
@@ -45,10 +46,11 @@ class ExplorationTarget:
 @dataclass
 class AgentConfig:
     spin_turns: int = 12
-    """Turns of the initial spin (12 x 30 degrees = 360)."""
+    """Turns of a look-around spin (12 x 30 degrees = 360); 0: no initial spin. Fewer than a
+    full circle is refused: the views of a spin are meant to cover every direction."""
     turn_deg: float = 30.0
     """Angle of one turn action, degrees: the body's (``sim.turn_deg``, ``go2.turn_angle_deg``),
-    which a run checks; ``spin_turns`` times it should make 360."""
+    which a run checks; change ``spin_turns`` with it."""
     forward_step: float = 0.25
     """Length of one move_forward, metres: the body's (``sim.forward_step``,
     ``go2.forward_distance``), which a run checks. The planner tests each step against the
@@ -114,6 +116,14 @@ class AgentConfig:
         "frontier_reach": POSITIVE, "max_idle_decisions": AT_LEAST_ONE,
         "memory_every": AT_LEAST_ONE, "memory_merge_distance": NON_NEGATIVE,
     }
+
+    def check(self) -> None:
+        turned = self.spin_turns * self.turn_deg
+        if 0 < turned < 360.0 - 1e-6:  # 15 degree turns with the default 12: a half circle
+            needed = math.ceil(360.0 / self.turn_deg - 1e-9)
+            raise SettingError("spin_turns", f"= {self.spin_turns} turns of agent.turn_deg = "
+                               f"{self.turn_deg:g} make {turned:g} degrees, not a full look "
+                               f"around; set agent.spin_turns={needed} (or 0 for no spin)")
 
 
 def plannable(topdown: TopDownMap, radius: float) -> np.ndarray:
