@@ -11,6 +11,7 @@ listens on every interface; ``effinav replay --serve`` uses the viewer binary, w
 from __future__ import annotations
 
 import argparse
+import errno
 import re
 import socket
 from dataclasses import dataclass
@@ -39,13 +40,30 @@ def add_sink_args(parser: argparse.ArgumentParser, default_out: bool = True) -> 
     parser.add_argument(
         "--serve", action="store_true", help="host a gRPC server and the web viewer"
     )
+    add_server_args(parser, memory_limit="512MiB")
+
+
+def add_server_args(parser: argparse.ArgumentParser, memory_limit: str) -> None:
+    """--bind, --grpc-port, --web-port and --server-memory-limit: how --serve serves."""
     parser.add_argument("--bind", default="127.0.0.1", help="address --serve binds to")
-    parser.add_argument("--grpc-port", type=int, default=9876, help="gRPC port for --serve")
-    parser.add_argument("--web-port", type=int, default=9090, help="web viewer port for --serve")
+    parser.add_argument("--grpc-port", type=port_number, default=9876,
+                        help="gRPC port for --serve")
+    parser.add_argument("--web-port", type=port_number, default=9090,
+                        help="web viewer port for --serve")
     parser.add_argument(
-        "--server-memory-limit", default="512MiB",
-        help="how much data --serve keeps before dropping the oldest (e.g. 512MiB, 2GiB)",
+        "--server-memory-limit", default=memory_limit,
+        help="how much data --serve keeps before dropping the oldest "
+             f"(e.g. 512MiB, 2GiB; default {memory_limit})",
     )
+
+
+def port_number(text: str) -> int:
+    """An argparse ``type``: a TCP port, 1..65535 (a larger one was a traceback from the
+    socket layer)."""
+    port = int(text)  # not an integer: argparse says "invalid port_number value"
+    if not 1 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"must be a port number from 1 to 65535, got {port}")
+    return port
 
 
 @dataclass
@@ -93,8 +111,7 @@ def open_recording(recording_id: str, options: SinkOptions, blueprint=None) -> r
     if options.connect:
         sinks.append(rr.GrpcSink(options.connect))
     if options.serve:
-        require_free_port(options.bind, options.grpc_port, "--grpc-port")
-        require_free_port("0.0.0.0", options.web_port, "--web-port")  # the viewer binds all
+        require_free_ports(options, web_address="0.0.0.0")  # the SDK's web server binds all
         sinks.append(
             rr.GrpcServerSink(
                 bind_ip=options.bind, port=options.grpc_port,
@@ -118,15 +135,30 @@ def open_recording(recording_id: str, options: SinkOptions, blueprint=None) -> r
     return stream
 
 
-def require_free_port(address: str, port: int, flag: str) -> None:
-    """A ValueError naming ``flag`` when ``port`` is taken: Rerun's servers only log a bind
+def require_free_ports(options: SinkOptions, web_address: str) -> None:
+    """A ValueError naming the flag when --serve cannot bind: the two ports are one, --bind
+    is no address of this machine, or a port is taken. Rerun's servers only log a bind
     failure on a thread, and the run dies later with "gRPC server thread shut down"."""
+    if options.grpc_port == options.web_port:
+        raise ValueError(f"--grpc-port and --web-port are both {options.grpc_port}; the gRPC "
+                         "server and the web viewer need a port each")
+    require_free_port(options.bind, options.grpc_port, "--grpc-port")
+    require_free_port(web_address, options.web_port, "--web-port")
+
+
+def require_free_port(address: str, port: int, flag: str) -> None:
+    """A ValueError naming ``flag`` (or --bind) when ``port`` on ``address`` cannot be bound."""
     family = socket.AF_INET6 if ":" in address else socket.AF_INET
     with socket.socket(family, socket.SOCK_STREAM) as probe:
         probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as a server would
         try:
             probe.bind((address, port))
+        except socket.gaierror as exc:  # not an address, or a name that does not resolve
+            raise ValueError(f"--bind {address} is not an address ({exc.strerror})") from None
         except OSError as exc:
+            if exc.errno == errno.EADDRNOTAVAIL:
+                raise ValueError(f"--bind {address} is not an address of this machine "
+                                 f"({exc.strerror})") from None
             raise ValueError(f"{flag} {port} on {address} is not free ({exc.strerror}); "
                              f"choose another port or stop what holds it") from None
 

@@ -24,6 +24,7 @@ import pytest
 
 from app.cli import main
 from tests.signals import default_sigint
+from tests.test_cli import SERVER_FLAG_ERRORS
 
 PROJECT_ROOT = Path(__file__).resolve().parents[1]
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
@@ -75,6 +76,15 @@ def served(recording):
             pass
     with contextlib.suppress(ProcessLookupError):  # never leave a viewer binary serving
         os.killpg(process.pid, signal.SIGKILL)
+
+
+@pytest.mark.parametrize("flags, words", SERVER_FLAG_ERRORS)
+def test_replay_serve_flags_that_cannot_work_are_named(recording, flags, words):
+    result = subprocess.run([sys.executable, "-m", "app.cli", "replay", str(recording),
+                             "--serve", *flags], capture_output=True, text=True,
+                            cwd=PROJECT_ROOT, timeout=60)
+    assert result.returncode == 2, result.stderr
+    assert words in result.stderr and "Traceback" not in result.stderr
 
 
 @pytest.mark.slow

@@ -186,6 +186,25 @@ def test_a_serve_port_in_use_is_named_before_the_run():
     assert "Traceback" not in result.stderr
 
 
+SERVER_FLAG_ERRORS = [
+    (["--grpc-port", "70000"], "argument --grpc-port: must be a port number from 1 to 65535"),
+    (["--web-port", "0"], "argument --web-port: must be a port number from 1 to 65535, got 0"),
+    (["--grpc-port", "9300", "--web-port", "9300"],
+     "--grpc-port and --web-port are both 9300; the gRPC server and the web viewer need"),
+    (["--bind", "999.1.1.1"], "--bind 999.1.1.1 is not an address"),
+    (["--bind", "192.0.2.7"], "--bind 192.0.2.7 is not an address of this machine"),
+]
+"""--serve's flags that cannot work, each a traceback or a Rerun thread's log line before;
+``effinav replay --serve`` is checked with the same list (tests/test_app_viewer.py)."""
+
+
+@pytest.mark.parametrize("flags, words", SERVER_FLAG_ERRORS)
+def test_serve_flags_that_cannot_work_are_named_before_the_run(flags, words):
+    result = effinav("run", "--max-steps", "2", "--no-save", "--serve", *flags)
+    assert result.returncode == 2, result.stderr
+    assert words in result.stderr and "Traceback" not in result.stderr
+
+
 def test_config_set_and_file_resolve(tmp_path):
     cfg = tmp_path / "c.yaml"
     cfg.write_text("sim:\n  hfov_deg: 79\nepisode:\n  max_steps: 42\n")

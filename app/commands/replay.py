@@ -22,7 +22,7 @@ from pathlib import Path
 
 from app.commands.common import add_parser
 from app.recording_reader import is_torn, whole_messages_copy
-from app.sinks import SinkOptions, require_free_port, serve_hint
+from app.sinks import SinkOptions, add_server_args, require_free_ports, serve_hint
 
 VIEWER_STOP_S = 5.0
 """How long the viewer gets to exit after Ctrl-C before it is killed."""
@@ -36,11 +36,7 @@ def register(sub) -> None:
     parser.add_argument("recording", metavar="FILE.rrd", help="recording to open")
     parser.add_argument("--serve", action="store_true",
                         help="serve it over gRPC with the web viewer instead of a native window")
-    parser.add_argument("--bind", default="127.0.0.1", help="address --serve binds to")
-    parser.add_argument("--grpc-port", type=int, default=9876, help="gRPC port for --serve")
-    parser.add_argument("--web-port", type=int, default=9090, help="web viewer port for --serve")
-    parser.add_argument("--server-memory-limit", default="1GiB",
-                        help="most data --serve keeps (e.g. 512MiB, 2GiB; default 1GiB)")
+    add_server_args(parser, memory_limit="1GiB")
     parser.set_defaults(handler=main)
 
 
@@ -57,8 +53,7 @@ def main(args) -> int:
             options = SinkOptions(bind=args.bind, grpc_port=args.grpc_port,
                                   web_port=args.web_port,
                                   server_memory_limit=args.server_memory_limit)
-            require_free_port(options.bind, options.grpc_port, "--grpc-port")
-            require_free_port(options.bind, options.web_port, "--web-port")
+            require_free_ports(options, web_address=options.bind)  # the binary binds both
             command = [viewer_binary(), "--serve-web", "--bind", options.bind,
                        "--port", str(options.grpc_port),
                        "--web-viewer-port", str(options.web_port),
