@@ -58,5 +58,19 @@ def main(argv: list[str] | None = None) -> int:
         return 1
 
 
+def console() -> None:
+    """The console script: ``main``, then exit with its code. A process holding a recording
+    whose writer died exits at once, its output flushed, skipping Python's teardown: that
+    would drop the stream, which can wait forever on the dead writer."""
+    code = main()
+    from app.logger import holds_cut_short_recordings
+
+    if holds_cut_short_recordings():
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    console()

@@ -98,6 +98,11 @@ def to_map_pixels(spec: GridSpec, xy: np.ndarray) -> np.ndarray:
     return np.stack([u, v], axis=1)
 
 
+FLUSH_TIMEOUT_S = 60.0
+"""Longest wait for the sinks to take the last of a recording: a file takes well under a
+second, a viewer streamed to over a slow link a few."""
+
+
 class EpisodeLogger:
     """Logs one episode into a RecordingStream. ``close`` flushes it."""
 
@@ -292,7 +297,26 @@ class EpisodeLogger:
         self.rec.log("log", rr.TextLog(f"episode ended: {json.dumps(outcome)}", level=level))
 
     def close(self) -> None:
-        self.rec.flush()
+        """Flush every sink; a RuntimeError when that fails or takes over ``FLUSH_TIMEOUT_S``.
+        Rerun writes on a thread: a write that failed (a full disk) shows only here, and once
+        its file writer has died a flush may otherwise wait forever."""
+        try:
+            self.rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+        except RuntimeError:
+            _CUT_SHORT.append(self.rec)
+            raise
+
+
+_CUT_SHORT: list[rr.RecordingStream] = []
+"""Streams whose flush failed, kept referenced so that they are never dropped: with its file
+writer dead, dropping one can wait forever (Rerun 0.41, about one run in ten when a write
+failed). The console script exits without Python's teardown when any is held
+(``app.cli.console``)."""
+
+
+def holds_cut_short_recordings() -> bool:
+    """Whether this process holds a stream that must not be dropped (see ``_CUT_SHORT``)."""
+    return bool(_CUT_SHORT)
 
 
 def exchange_record(ex) -> dict:

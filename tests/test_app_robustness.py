@@ -1,4 +1,5 @@
-"""A run that is killed or interrupted still leaves a recording that reads back.
+"""A run that is killed, interrupted or runs out of disk still leaves a recording that reads
+back.
 
 These start ``effinav run`` as a real subprocess (the random agent never stops by itself, and
 the step limit is far beyond what a loaded machine runs before the signal comes, so the episode
@@ -7,7 +8,9 @@ is still running then) and read the file with the app's reader.
 
 from __future__ import annotations
 
+import json
 import os
+import resource
 import signal
 import subprocess
 import sys
@@ -75,3 +78,31 @@ def test_ctrl_c_ends_the_episode_marked_interrupted(tmp_path):
     assert "interrupted" in {event["kind"] for event in events(recording)}
     modes = [row.first("StateChange:state") for row in recording.rows("agent/mode")]
     assert modes[-1] == "interrupted"
+
+
+FILE_LIMIT_BYTES = 1_500_000
+"""A file-size limit the recording outgrows in its first few dozen steps: the writes past it
+fail as on a full disk (EFBIG rather than ENOSPC), without a small disk to mount."""
+
+
+def _file_size_limit() -> None:
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # a failed write, not a killed process
+    resource.setrlimit(resource.RLIMIT_FSIZE, (FILE_LIMIT_BYTES, FILE_LIMIT_BYTES))
+
+
+@pytest.mark.slow
+def test_a_recording_cut_short_by_the_disk_keeps_the_result_and_the_steps(tmp_path):
+    out = tmp_path / "full.rrd"
+    command = [sys.executable, "-m", "app.cli", "run", "--env", "sim", "--agent", "frontier",
+               "--goal", "bed", "--seed", "3", "--max-steps", "60", "--out", str(out), "--json"]
+    run = subprocess.run(command, capture_output=True, text=True, timeout=300,
+                         cwd=Path(__file__).resolve().parents[1], preexec_fn=_file_size_limit)
+    assert run.returncode == 1, run.stderr
+    summary = json.loads(run.stdout)  # the episode's result is printed all the same
+    assert summary["steps"] == 60 and summary["recording"] == str(out)
+    assert summary["recording_error"].startswith(f"the recording {out} was cut short (")
+    assert f"effinav: {summary['recording_error']}" in run.stderr
+    assert "Traceback" not in run.stderr
+    assert out.stat().st_size == FILE_LIMIT_BYTES
+    steps = Recording(out).steps()  # the steps written before the failure read back
+    assert 0 < len(steps) < 60

@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 
 from app.commands.common import add_config_args, add_parser, int_at_least, resolve_run_config
-from app.commands.run import run_from_args
+from app.commands.run import exit_code, run_from_args
 from app.sinks import add_sink_args
 
 DEMO_AGENT = "effinav"
@@ -43,4 +43,4 @@ def main(args) -> int:
     if outcome.recording:
         print(f"open it with: rerun {outcome.recording}   (or: effinav replay "
               f"{outcome.recording} --serve)")
-    return 0
+    return exit_code(outcome)

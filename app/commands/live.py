@@ -20,7 +20,7 @@ from app.commands.common import (
     add_run_output_args,
     resolve_run_config,
 )
-from app.commands.run import run_recorded
+from app.commands.run import exit_code, run_recorded
 from app.real_setup import RealSetup, real_episode, real_goal
 from app.sinks import SinkOptions, add_sink_args
 from effinav.robots.go2_control import Go2ControlConfig
@@ -86,8 +86,7 @@ def main(args) -> int:
               f"recording {outcome.recording}")
     if outcome.stop_reason == "interrupted":
         print("interrupted: the robot was stopped", file=sys.stderr)
-        return 130
-    return 0
+    return exit_code(outcome)
 
 
 def build_live_setup(args, control: Go2ControlConfig) -> RealSetup:

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
+import shutil
 import sys
 
 from app.agent_setup import add_agent_args, build_agent
@@ -43,7 +45,7 @@ def main(args) -> int:
     else:
         print(f"{'success' if outcome.success else 'failure'}: {outcome.steps} steps, "
               f"SPL {outcome.spl}, recording {outcome.recording}")
-    return 130 if outcome.stop_reason == "interrupted" else 0
+    return exit_code(outcome)
 
 
 def run_from_args(args, config: RunConfig, run_name: str):
@@ -85,11 +87,42 @@ def run_recorded(setup, agent, config: RunConfig, run_name: str, sinks: SinkOpti
             episode_id=episode.episode_id, scene_id=episode.scene_id,
             max_steps=config.episode.max_steps, logger=logger, on_step=on_step,
         )
-    finally:
+    except BaseException:
         if logger is not None:
-            logger.close()
+            with contextlib.suppress(RuntimeError):  # the episode's own error is the news
+                logger.close()
+        raise
     outcome.recording = str(sinks.out) if sinks is not None and sinks.out else None
+    if logger is not None:
+        problem = _close_recording(logger, sinks)
+        if problem:
+            outcome.extra["recording_error"] = problem
+            print(f"effinav: {problem}", file=sys.stderr)
     return outcome
+
+
+def _close_recording(logger: EpisodeLogger, sinks: SinkOptions) -> str | None:
+    """Flush the recording; what went wrong, if anything. Rerun writes the file on a thread
+    and a failed write (a full disk) surfaces only here, after the episode has run: its
+    result still stands, and the file holds the steps written before the failure."""
+    try:
+        logger.close()
+        return None
+    except RuntimeError as exc:
+        where = f"the recording {sinks.out}" if sinks.out else "the recording"
+        why = str(exc)
+        if sinks.out is not None and sinks.out.parent.exists():
+            free = shutil.disk_usage(sinks.out.parent).free
+            why += f"; {free / 2**20:.1f} MiB free on its disk"
+        return (f"{where} was cut short ({why}); the episode's result stands, and the "
+                "steps written before the failure still replay")
+
+
+def exit_code(outcome) -> int:
+    """130 for an interrupted episode, 1 when its recording was cut short, else 0."""
+    if outcome.stop_reason == "interrupted":
+        return 130
+    return 1 if outcome.extra.get("recording_error") else 0
 
 
 def _description(run_name: str, setup, config: RunConfig) -> str:
