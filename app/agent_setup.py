@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from app.commands.common import positive_float
 from effinav.agents.base import Agent
 from effinav.perception.gt_detector import GroundTruthDetector
 from effinav.settings import RunConfig
@@ -21,7 +22,7 @@ def add_agent_args(parser: argparse.ArgumentParser, default: str = "frontier") -
     vlm.add_argument("--vlm-url", help="OpenAI-compatible endpoint, e.g. "
                                        "http://127.0.0.1:8000/v1 (key: EFFINAV_VLM_API_KEY)")
     vlm.add_argument("--vlm-model", help="model name (openai) or local folder (transformers)")
-    vlm.add_argument("--vlm-timeout", type=float, help="seconds per VLM request")
+    vlm.add_argument("--vlm-timeout", type=positive_float, help="seconds per VLM request")
     det = parser.add_argument_group("goal detection")
     det.add_argument("--detector", default="auto", choices=("auto", "gt", "vlm", "none"),
                      help="gt: the simulator's ground truth; vlm: Qwen2.5-VL grounding through "

@@ -142,6 +142,10 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
      "argument --workers: must be at least 1, got 0"),
     (["episodes", "make", "--generated", "0", "--out", "x.json.gz"],
      "argument --generated: must be at least 1, got 0"),
+    (["run", "--agent", "effinav", "--vlm-timeout", "-1", "--max-steps", "2"],
+     "argument --vlm-timeout: must be above 0, got -1"),
+    (["run", "--vlm-timeout", "nan", "--max-steps", "2"],
+     "argument --vlm-timeout: must be above 0"),
 ])
 def test_bad_input_is_one_clear_line(args, words, tmp_path):
     result = effinav(*args, "--out", str(tmp_path / "x.rrd")) if args[0] == "run" \

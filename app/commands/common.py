@@ -18,6 +18,18 @@ def int_at_least(minimum: int):
     return integer
 
 
+def positive_float(text: str) -> float:
+    """An argparse ``type``: a number above 0 (``--vlm-timeout -1`` was taken, and ignored by
+    backends without a timeout)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not value > 0:  # NaN too
+        raise argparse.ArgumentTypeError(f"must be above 0, got {text}")
+    return value
+
+
 def add_parser(sub, name: str, help_text: str, example: str) -> argparse.ArgumentParser:
     """A subcommand parser whose --help ends with a runnable example."""
     return sub.add_parser(
