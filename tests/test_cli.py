@@ -133,7 +133,11 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
      "config key 'agent.turn_deg' must be in (0, 180], got 0.0"),
     (["episodes", "info", "/nonexistent.json.gz"], "nonexistent"),
     (["episodes", "make", "--generated", "1", "--min-path-ratio", "0.9", "--out", "x.json.gz"],
-     "min_path_ratio must be >= 1"),
+     "argument --min-path-ratio: must be at least 1, got 0.9"),
+    (["episodes", "make", "--generated", "1", "--min-distance", "-1", "--out", "x.json.gz"],
+     "argument --min-distance: must be at least 0, got -1"),
+    (["episodes", "make", "--generated", "1", "--min-distance", "40", "--out", "x.json.gz"],
+     "--min-distance 40 is above --max-distance 30: no episode could be drawn"),
     (["episodes", "merge", "only.json.gz", "--out", "m.json.gz"], "needs two or more files"),
     (["run", "--seed", "-1"], "argument --seed: must be at least 0, got -1"),
     (["run", "--set", "sim.turn_deg=15", "--max-steps", "2"],  # the agent would plan 30
@@ -153,6 +157,15 @@ def test_bad_input_is_one_clear_line(args, words, tmp_path):
     assert result.returncode == 2, result.stdout + result.stderr
     assert words in result.stderr.lower() or words in result.stderr
     assert "Traceback" not in result.stderr
+
+
+def test_episodes_make_writes_no_empty_file(tmp_path):
+    out = tmp_path / "none.json.gz"
+    result = effinav("episodes", "make", "--generated", "1", "--min-distance", "29",
+                     "--out", str(out))
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert "no episode could be drawn with a goal 29 to 30 m away by path" in result.stderr
+    assert not out.exists()
 
 
 def test_episodes_merge_pools_two_files_under_new_ids(tmp_path):

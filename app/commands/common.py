@@ -18,6 +18,21 @@ def int_at_least(minimum: int):
     return integer
 
 
+def float_at_least(minimum: float):
+    """An argparse ``type``: a number no smaller than ``minimum``, so the message names the
+    flag, not a parameter inside the library."""
+    def number(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+        if not value >= minimum:  # NaN too
+            raise argparse.ArgumentTypeError(f"must be at least {minimum:g}, got {text}")
+        return value
+
+    return number
+
+
 def positive_float(text: str) -> float:
     """An argparse ``type``: a number above 0 (``--vlm-timeout -1`` was taken, and ignored by
     backends without a timeout)."""

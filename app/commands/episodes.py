@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from app.commands.common import add_parser, int_at_least
+from app.commands.common import add_parser, float_at_least, int_at_least
 
 
 def register(sub) -> None:
@@ -32,15 +32,15 @@ def register(sub) -> None:
                       help="episodes per house (default 1)")
     make.add_argument("--seed", type=int_at_least(0), default=0, help="episode seed (default 0)")
     make.add_argument("--categories", help="comma-separated goal categories (default: all)")
-    make.add_argument("--min-distance", type=float, default=1.0,
+    make.add_argument("--min-distance", type=float_at_least(0), default=1.0,
                       help="smallest geodesic distance, metres (default 1)")
-    make.add_argument("--max-distance", type=float, default=30.0,
+    make.add_argument("--max-distance", type=float_at_least(0), default=30.0,
                       help="largest geodesic distance, metres (default 30)")
     make.add_argument("--hidden-start", action="store_true",
                       help="keep only starts the goal cannot be seen from: the ground-truth "
                       "detector reports nothing during a 360-degree spin there (as the paper's "
                       "real-world comparison chose its starts), so every episode needs exploring")
-    make.add_argument("--min-path-ratio", type=float, metavar="R",
+    make.add_argument("--min-path-ratio", type=float_at_least(1), metavar="R",
                       help="reject most near-straight-line episodes as Habitat's generator "
                       "does (its ObjectNav value: 1.05): one whose drive "
                       "is under R times the straight-line distance to the goal is kept only "
@@ -69,6 +69,9 @@ def make_main(args) -> int:
 
     categories = [c.strip() for c in args.categories.split(",")] if args.categories else None
     band = (args.min_distance, args.max_distance)
+    if args.min_distance > args.max_distance:
+        raise ValueError(f"--min-distance {args.min_distance:g} is above --max-distance "
+                         f"{args.max_distance:g}: no episode could be drawn")
     if args.houses:
         from effinav.episodes.maker import make_episodes_for_procthor
 
@@ -85,6 +88,11 @@ def make_main(args) -> int:
             geodesic_band=band, hidden_start=args.hidden_start,
             min_path_ratio=args.min_path_ratio,
         )
+    if not episodes:  # an empty file would only fail later, in eval
+        extra = " and --hidden-start" if args.hidden_start else ""
+        raise ValueError(f"no episode could be drawn with a goal {args.min_distance:g} to "
+                         f"{args.max_distance:g} m away by path{extra}; nothing written "
+                         f"to {args.out}")
     write_episodes(Path(args.out), episodes)
     print(f"wrote {len(episodes)} episodes to {args.out}")
     return 0
