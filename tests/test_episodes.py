@@ -398,7 +398,7 @@ def test_bad_start_names_the_episode_and_field(made):
 def test_procthor_scene_needs_its_files():
     episode = ObjectNavEpisode("0", "procthor/houses-train.jsonl.gz/3", Pose(0, 0, 0), "bed", 1.0,
                                [GoalInstance(1, "bed", (0.0, 0.0, 0.0))])
-    with pytest.raises(SceneUnavailableError, match="procthor_houses"):
+    with pytest.raises(SceneUnavailableError, match="pass --houses FILE"):
         resolve_scene(episode)
     with pytest.raises(ValueError, match="not 'generated/<seed>'"):
         resolve_scene(dataclasses.replace(episode, scene_id="generated/abc"))

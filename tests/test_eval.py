@@ -220,6 +220,34 @@ def test_compare_prints_both_runs_and_writes_nothing(first_run, tmp_path, capsys
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("flags, words", [
+    ([], "needs the ProcTHOR houses file 'houses-train.jsonl.gz' and the asset database: pass "
+         "--houses FILE (or a folder holding it) and --assets asset-database.json"),
+    (["--houses", "houses-val.jsonl.gz", "--assets", "assets.json"],
+     "comes from houses file 'houses-train.jsonl.gz', but 'houses-val.jsonl.gz' was given"),
+    (["--houses", "{tmp}/houses", "--assets", "{tmp}/missing.json"],
+     "houses file '{tmp}/houses/houses-train.jsonl.gz' does not exist"),
+    (["--houses", "{tmp}", "--assets", "{tmp}/missing.json"],
+     "asset database '{tmp}/missing.json' does not exist"),
+    (["--houses", "{tmp}/procthor.json.gz", "--assets", "{tmp}/missing.json"],
+     "comes from houses file 'houses-train.jsonl.gz', but '{tmp}/procthor.json.gz' was given"),
+])
+def test_procthor_files_that_cannot_work_are_refused_before_the_run(tmp_path, flags, words):
+    """Each was an error line for every episode of the run."""
+    episodes = [dataclasses.replace(e, scene_id="procthor/houses-train.jsonl.gz/0")
+                for e in make_episodes_for_generated([1], per_house=2, seed=0, num_rooms=2)]
+    path = tmp_path / "procthor.json.gz"
+    write_episodes(path, episodes)
+    (tmp_path / "houses").mkdir()
+    (tmp_path / "houses-train.jsonl.gz").write_bytes(b"")  # found by name; never read
+    out = tmp_path / "run"
+    result = effinav("eval", "--episodes", str(path), "--out", str(out),
+                     *[f.format(tmp=tmp_path) for f in flags])
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert words.format(tmp=tmp_path) in result.stderr and "Traceback" not in result.stderr
+    assert not out.exists()
+
+
 def test_a_worker_that_dies_costs_only_its_episode(tmp_path):
     """Kill the worker mid-episode: that episode becomes an error line, a fresh worker runs
     the next one."""

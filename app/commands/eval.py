@@ -64,6 +64,9 @@ def main(args) -> int:
         episodes = episodes[: args.limit]
     if not episodes:
         raise ValueError(f"{args.episodes} holds no episodes")
+    from effinav.episodes.scenes import require_procthor_files
+
+    require_procthor_files(episodes, args.houses, args.assets)  # not an error line each
     out = Path(args.out)
     options = EvalOptions(
         agent=args.agent, vlm=args.vlm, vlm_url=args.vlm_url, vlm_model=args.vlm_model,

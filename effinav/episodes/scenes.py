@@ -70,11 +70,25 @@ def resolve_scene(
     )
 
 
+def require_procthor_files(episodes, procthor_houses=None, procthor_assets=None) -> None:
+    """Raise SceneUnavailableError, as ``resolve_scene`` would, when the ProcTHOR houses file
+    or asset database that episodes' scenes need was not given, does not exist or is another
+    file: a mistake in the arguments, which an evaluation should report before it starts
+    rather than as one error line per episode. Checks each houses file once, reads no house;
+    other scenes are left to ``resolve_scene``."""
+    checked: set[str] = set()
+    for episode in episodes:
+        parts = PurePosixPath(episode.scene_id).parts
+        if len(parts) == 3 and parts[0] == PROCTHOR and parts[1] not in checked:
+            _procthor_file(episode.scene_id, parts[1], procthor_houses, procthor_assets)
+            checked.add(parts[1])
+
+
 def _procthor_file(scene_id: str, name: str, houses, assets) -> Path:
     if houses is None or assets is None:
         raise SceneUnavailableError(
             f"scene {scene_id!r} needs the ProcTHOR houses file {name!r} and the asset database: "
-            "pass procthor_houses and procthor_assets"
+            "pass --houses FILE (or a folder holding it) and --assets asset-database.json"
         )
     path = Path(houses)
     if path.is_dir():
@@ -85,4 +99,7 @@ def _procthor_file(scene_id: str, name: str, houses, assets) -> Path:
         )
     if not path.exists():
         raise SceneUnavailableError(f"scene {scene_id!r}: houses file {str(path)!r} does not exist")
+    if not Path(assets).is_file():
+        raise SceneUnavailableError(f"scene {scene_id!r}: asset database {str(assets)!r} "
+                                    "does not exist")
     return path
