@@ -189,7 +189,17 @@ class Recording:
 
 def outcome(recording: Recording) -> dict | None:
     """The static episode/outcome document, or None (a run killed before it ended)."""
-    for row in reversed(recording.rows("episode/outcome")):
+    return _json_document(recording, "episode/outcome")
+
+
+def episode_info(recording: Recording) -> dict | None:
+    """The static episode/info document (episode_id, scene_id, goal, agent, config), logged
+    before the first step; None in a recording without one."""
+    return _json_document(recording, "episode/info")
+
+
+def _json_document(recording: Recording, entity: str) -> dict | None:
+    for row in reversed(recording.rows(entity)):
         text = row.first("TextDocument:text")
         if text:
             return json.loads(text)

@@ -83,12 +83,13 @@ def trace_for(step: int, choice: int) -> tuple[Action, StepTrace]:
     return action, trace
 
 
-def scripted_recording(path: Path, choice: int = 1, stop_reason: str = "agent_stop") -> Path:
+def scripted_recording(path: Path, choice: int = 1, stop_reason: str = "agent_stop",
+                       goal: str = "bed") -> Path:
     """Log the scripted episode to ``path``; ``choice`` is module a's pick at DECISION_STEP."""
     stream = open_recording(f"scripted/choice{choice}/0", SinkOptions(out=path),
                             blueprint=episode_blueprint())
     logger = EpisodeLogger(stream)
-    logger.log_static("# scripted episode", observation(0), {"goal": "bed"})
+    logger.log_static("# scripted episode", observation(0), {"goal": goal})
     for step in range(STEPS):
         action, trace = trace_for(step, choice)
         logger.log_step(step, observation(step), action, trace,

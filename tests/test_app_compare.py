@@ -33,6 +33,18 @@ def test_a_run_compared_with_itself_never_diverges(runs):
     assert compare(Recording(runs[0]), Recording(runs[0]))["first_divergence"] is None
 
 
+def test_runs_of_different_episodes_are_said_to_be(runs, tmp_path, capsys):
+    assert compare(Recording(runs[0]), Recording(runs[1]))["same_episode"] is True
+    other = scripted_recording(tmp_path / "sofa.rrd", goal="sofa")
+    summary = compare(Recording(runs[0]), Recording(other))
+    assert summary["same_episode"] is False
+    assert summary["a"]["episode"]["goal"] == "bed" and summary["b"]["episode"]["goal"] == "sofa"
+    assert main(["compare", str(runs[0]), str(other)]) == 0
+    text = capsys.readouterr().out
+    assert "**Not the same episode** (a: scene_id None, episode_id None, goal bed; b: " in text
+    assert "the steps line up by number only" in text
+
+
 def test_side_by_side_recording(runs, tmp_path, capsys):
     out = tmp_path / "ab.rrd"
     assert main(["compare", str(runs[0]), str(runs[1]), "--out", str(out), "--json"]) == 0

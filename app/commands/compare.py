@@ -17,13 +17,23 @@ import rerun as rr
 
 from app.blueprint import COMPARED_METRICS, compare_blueprint
 from app.commands.common import add_parser
-from app.recording_reader import Recording, actions, exchanges, last_scalar, outcome
+from app.recording_reader import (
+    Recording,
+    actions,
+    episode_info,
+    exchanges,
+    last_scalar,
+    outcome,
+)
 from app.sinks import APPLICATION_ID, file_sink, safe_name
 
 SIDES = ("a", "b")
-SUMMARY_CONTENT = ["/agent/action", "/vlm/**", "/episode/outcome", "/metrics/path_length"]
+SUMMARY_CONTENT = ["/agent/action", "/vlm/**", "/episode/outcome", "/episode/info",
+                   "/metrics/path_length"]
 """All a summary reads; only a side-by-side file needs every image of both runs."""
 SIDE_COLOURS = {"a": (31, 119, 180), "b": (255, 127, 14)}
+EPISODE_KEYS = ("scene_id", "episode_id", "goal")
+"""What makes two runs the same episode, so that their steps can be compared."""
 
 
 def register(sub) -> None:
@@ -52,8 +62,9 @@ def main(args) -> int:
 
 def compare(a: Recording, b: Recording) -> dict:
     """Outcome, steps and path length of each run, and their first divergent step."""
+    facts = {"a": run_facts(a), "b": run_facts(b)}
     return {
-        "a": run_facts(a), "b": run_facts(b),
+        **facts, "same_episode": facts["a"]["episode"] == facts["b"]["episode"],
         "first_divergence": first_divergence(a, b),
     }
 
@@ -63,8 +74,10 @@ def run_facts(recording: Recording) -> dict:
     path_length = result.get("path_length")
     if path_length is None:
         path_length = last_scalar(recording, "metrics/path_length")
+    info = episode_info(recording) or result
     return {
         "file": str(recording.path), "recording_id": recording.recording_id,
+        "episode": {key: info.get(key) for key in EPISODE_KEYS},
         "success": result.get("success"), "stop_reason": result.get("stop_reason"),
         "spl": result.get("spl"), "steps": result.get("steps", len(actions(recording))),
         "path_length": path_length,
@@ -123,6 +136,11 @@ def summary_markdown(summary: dict) -> str:
         lines.append(f"| {key} | {cells[0]} | {cells[1]} |")
     divergence = summary["first_divergence"]
     lines.append("")
+    if not summary["same_episode"]:
+        episodes = [", ".join(f"{k} {summary[side]['episode'][k]}" for k in EPISODE_KEYS)
+                    for side in SIDES]
+        lines += [f"**Not the same episode** (a: {episodes[0]}; b: {episodes[1]}): the steps "
+                  "line up by number only, so where they diverge says little.", ""]
     if divergence is None:
         lines.append("The runs took the same decisions at every step.")
     else:
