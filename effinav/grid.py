@@ -13,6 +13,7 @@ to get the usual north-up picture. The conversion lives here and nowhere else.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -74,6 +75,17 @@ class GridSpec:
         values = np.full(len(points_xy), outside, dtype=layer.dtype)
         values[inside] = layer[rows[inside], cols[inside]]
         return values
+
+    def segment_free(self, free: np.ndarray, a, b) -> bool:
+        """Whether every point of the straight world segment from ``a`` to ``b`` (x, y) lies
+        on a True cell of ``free``, sampled at most half a cell apart, both ends included;
+        off the grid is not free. The simulator's collision test and the planner's
+        straight-line checks share this one rule, so a step the planner calls clear is one
+        the body can make."""
+        a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+        n = max(int(math.ceil(float(np.linalg.norm(b - a)) / (0.5 * self.resolution))), 1)
+        points = a + np.linspace(0.0, 1.0, n + 1)[:, None] * (b - a)
+        return bool(self.values_at(np.asarray(free, dtype=bool), points, outside=False).all())
 
     def mask_of(self, points_xy) -> np.ndarray:
         """Boolean grid of the cells holding at least one of the N x 2 world (x, y) points;

@@ -396,3 +396,17 @@ def test_follower_with_the_grid_keeps_its_steps_traversable():
     follower.set_path(xy)
     with pytest.raises(ValueError):
         follower.step(Pose(0, 0, 0), free=free)
+
+
+def test_a_segment_is_free_only_if_every_half_cell_sample_is():
+    """The one straight-line rule the simulator's collision test and the planner share."""
+    from effinav.grid import GridSpec
+
+    spec = GridSpec(0.0, 0.0, 0.1, 10, 10)  # 1 m x 1 m, 10 cm cells
+    free = np.ones(spec.shape, bool)
+    free[:, 5] = False  # a wall one cell thick at x = 0.5 .. 0.6
+    assert spec.segment_free(free, (0.05, 0.05), (0.45, 0.95))  # beside the wall
+    assert not spec.segment_free(free, (0.05, 0.5), (0.95, 0.5))  # through it
+    assert not spec.segment_free(free, (0.45, 0.5), (0.65, 0.52))  # a short hop over it
+    assert spec.segment_free(free, (0.2, 0.2), (0.2, 0.2))  # a point on a free cell
+    assert not spec.segment_free(free, (0.9, 0.5), (1.05, 0.5))  # off the grid

@@ -226,10 +226,4 @@ class Traversable:
         self.spec = spec
 
     def segment_clear(self, a: np.ndarray, b: np.ndarray) -> bool:
-        n = max(int(math.ceil(float(np.linalg.norm(b - a)) / (0.5 * self.spec.resolution))), 1)
-        t = np.linspace(0.0, 1.0, n + 1)[:, None]
-        points = a + t * (b - a)
-        rows, cols = self.spec.to_cell(points[:, 0], points[:, 1])
-        if not self.spec.contains(rows, cols).all():
-            return False
-        return bool(self.free[rows, cols].all())
+        return self.spec.segment_free(self.free, a, b)

@@ -61,14 +61,9 @@ class Kinematics:
         return inside & self.free[np.where(inside, row, 0), np.where(inside, col, 0)]
 
     def segment_free(self, start: Pose, end: Pose) -> bool:
-        """Whether every point of the straight segment from ``start`` to ``end`` is free,
-        sampled at most half a cell apart (both ends included)."""
-        length = start.distance_to(end)
-        n = max(int(math.ceil(length / (0.5 * self.spec.resolution))), 1)
-        t = np.linspace(0.0, 1.0, n + 1)
-        x = start.x + t * (end.x - start.x)
-        y = start.y + t * (end.y - start.y)
-        return bool(np.all(self.is_free(x, y)))
+        """Whether every point of the straight segment from ``start`` to ``end`` is free
+        (``GridSpec.segment_free``: sampled at most half a cell apart, both ends included)."""
+        return self.spec.segment_free(self.free, start.xy, end.xy)
 
     def step(self, action: Action | str | int) -> bool:
         """Apply one action; returns True when a move was blocked (the pose then stays)."""
