@@ -91,6 +91,24 @@ def test_error_rate_one_picks_another_area_and_flips_the_check(scene):
     assert ask_yes_no(oracle, [check], "bed").parsed is False
 
 
+def test_errors_are_independent_across_situations_and_repeat_in_the_same_one(scene):
+    """Each evaluated episode builds its own oracle: a stream seeded once would err at the
+    same question numbers in every episode. Keyed on where the question is asked, the
+    errors of two episodes differ, and the same episode errs the same way again."""
+    context, image, _ = scene
+
+    def errors(pose: Pose) -> list[bool]:
+        oracle = OracleVLM(error_rate=0.5, seed=0)
+        where = dataclasses.replace(context, observation=dataclasses.replace(
+            context.observation, pose=pose))
+        return [ask_ego(oracle, where, image).parsed != 1 for _ in range(40)]
+
+    here, there = errors(Pose(1.0, 4.0, 0.0)), errors(Pose(1.0, 4.2, 0.0))
+    assert here == errors(Pose(1.0, 4.0, 0.0))  # reproducible
+    assert here != there  # independent: not the same question numbers
+    assert 8 <= sum(here) <= 32 and 8 <= sum(there) <= 32  # about half of 40
+
+
 def test_global_check_accepts_new_space_and_rejects_explored_space(scene):
     context, _, check = scene
     oracle = OracleVLM()

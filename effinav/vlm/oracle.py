@@ -44,12 +44,14 @@ How it decides
     space: it lies mostly inside explored space, or it is mostly a wall (and the goal is not
     visible there).
     With ``error_rate`` p, each image question is answered wrongly with probability p: another
-    region picked at random, or the verdict flipped (seeded, so runs repeat).
+    region picked at random, or the verdict flipped; each question's draw is keyed on the seed,
+    its number and where it is asked, so runs repeat and episodes err independently.
 """
 
 from __future__ import annotations
 
 import re
+import zlib
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -243,7 +245,8 @@ class OracleVLM(VLM):
             raise ValueError(f"oracle error_rate must be in [0, 1], got {error_rate}")
         self.error_rate = error_rate
         self.seed = seed
-        self._rng = np.random.default_rng(seed)
+        self._questions = 0
+        """Questions with images asked so far (part of each question's random key)."""
         self._context: OracleContext | None = None
         self._last: tuple[str, str] | None = None
         """(free-text answer, its bare summary) of the last question with images."""
@@ -262,16 +265,30 @@ class OracleVLM(VLM):
             raise VLMError("the oracle stand-in does not answer detection questions; use the "
                            "ground-truth detector in the simulator")
         context = self._require_context()
-        erred = self.error_rate > 0 and self._rng.random() < self.error_rate
+        rng = self._question_rng(context)
+        erred = self.error_rate > 0 and rng.random() < self.error_rate
         if _CHECK_PROMPT.search(prompt):
             text, summary = self._check(context, erred)
         else:
-            text, summary = self._select(context, erred)
+            text, summary = self._select(context, erred, rng)
         self._last = (text, summary)
         return text
 
+    def _question_rng(self, context: OracleContext) -> np.random.Generator:
+        """The randomness of one question, keyed on ``seed``, the question's number and the
+        goal and pose it is asked at. One stream per oracle would err at the same question
+        numbers in every episode (each evaluated episode builds its own oracle), so errors
+        would be the same across episodes, not independent; keyed on the situation they are
+        independent, and an episode still errs the same way in ``effinav run`` and ``eval``."""
+        self._questions += 1
+        pose = context.observation.pose
+        key = (f"{self.seed}:{self._questions}:{context.goal}:"
+               f"{pose.x:.3f}:{pose.y:.3f}:{pose.yaw:.3f}")
+        return np.random.default_rng(zlib.crc32(key.encode()))
+
     # -- questions ------------------------------------------------------------------------
-    def _select(self, context: OracleContext, erred: bool) -> tuple[str, str]:
+    def _select(self, context: OracleContext, erred: bool,
+                rng: np.random.Generator) -> tuple[str, str]:
         """Module a: the best-scoring region, or a random other one when erring. Answers
         name the number the image shows, not the region id."""
         options = context.options
@@ -283,7 +300,7 @@ class OracleVLM(VLM):
         best = max(evidence, key=lambda e: (e.score, e.area))
         others = [e for e in evidence if e is not best]
         if erred and others:
-            best = others[int(self._rng.integers(len(others)))]
+            best = others[int(rng.integers(len(others)))]
         number = options.index(best.region) + 1
         return _select_text(best, number, _display(context.goal)), str(number)
 
