@@ -22,10 +22,7 @@ def float_at_least(minimum: float):
     """An argparse ``type``: a number no smaller than ``minimum``, so the message names the
     flag, not a parameter inside the library."""
     def number(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+        value = _number(text)
         if not value >= minimum:  # NaN too
             raise argparse.ArgumentTypeError(f"must be at least {minimum:g}, got {text}")
         return value
@@ -36,13 +33,17 @@ def float_at_least(minimum: float):
 def positive_float(text: str) -> float:
     """An argparse ``type``: a number above 0 (``--vlm-timeout -1`` was taken, and ignored by
     backends without a timeout)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    value = _number(text)
     if not value > 0:  # NaN too
         raise argparse.ArgumentTypeError(f"must be above 0, got {text}")
     return value
+
+
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
 
 
 def add_parser(sub, name: str, help_text: str, example: str) -> argparse.ArgumentParser:
