@@ -80,9 +80,10 @@ def test_ctrl_c_ends_the_episode_marked_interrupted(tmp_path):
     assert modes[-1] == "interrupted"
 
 
-FILE_LIMIT_BYTES = 1_500_000
-"""A file-size limit the recording outgrows in its first few dozen steps: the writes past it
-fail as on a full disk (EFBIG rather than ENOSPC), without a small disk to mount."""
+FILE_LIMIT_BYTES = 500_000
+"""A file-size limit the recording outgrows after about 20 of its 61 steps (Rerun batches
+the writes, so how many land before it varies): the writes past it fail as on a full disk
+(EFBIG rather than ENOSPC), without a small disk to mount. At 1.5 MB all 61 fitted once."""
 
 
 def _file_size_limit() -> None:
