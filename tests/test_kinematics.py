@@ -67,7 +67,7 @@ def test_thin_obstacle_cannot_be_tunnelled_through():
     kin = Kinematics(free, spec)
     kin.reset(Pose(1.9, 1.0, 0.0))
     target = kin.true_pose.moved(0.25)
-    assert bool(kin.is_free(target.x, target.y))  # the endpoint alone would pass
+    assert spec.segment_free(free, target.xy, target.xy)  # the endpoint alone would pass
     assert kin.step(Action.MOVE_FORWARD) is True
     assert kin.true_pose == Pose(1.9, 1.0, 0.0)
 

@@ -54,12 +54,6 @@ class Kinematics:
         self.odometry_pose = pose
         self._rng = np.random.default_rng(self.seed)
 
-    def is_free(self, x, y) -> np.ndarray:
-        """Whether the agent's centre may be at world (x, y); False outside the grid."""
-        row, col = self.spec.to_cell(x, y)
-        inside = self.spec.contains(row, col)
-        return inside & self.free[np.where(inside, row, 0), np.where(inside, col, 0)]
-
     def segment_free(self, start: Pose, end: Pose) -> bool:
         """Whether every point of the straight segment from ``start`` to ``end`` is free
         (``GridSpec.segment_free``: sampled at most half a cell apart, both ends included)."""
