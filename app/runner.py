@@ -103,7 +103,8 @@ def _run_episode(env, agent, episode, *, goal, episode_id, scene_id, max_steps, 
         stop_reason, observation = _run_subtask(
             env, agent, observation, total, max_steps, first_step, logger, on_step)
         success = env.is_success()
-        if stop_reason == "interrupted":
+        if stop_reason == "interrupted" or (stop_reason != "agent_stop"
+                                            and getattr(env, "success_needs_stop", False)):
             success = False if success is not None else None
         length = total.path_length - before
         subtasks.append({

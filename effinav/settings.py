@@ -24,6 +24,11 @@ class EpisodeConfig:
     success_distance: float = 1.0
     """An episode succeeds when the agent stops within this many metres of a goal instance's
     footprint (Habitat ObjectNav uses 1.0 m)."""
+    success_needs_stop: bool = False
+    """Count a success only when the agent called STOP, as habitat-lab does. By default an
+    episode the step limit ends also succeeds when the agent stands within
+    ``success_distance`` (every number in the README was measured so); the Habitat backend
+    always needs the STOP."""
 
     BOUNDS: ClassVar[dict[str, Bound]] = {"max_steps": AT_LEAST_ONE,
                                           "success_distance": POSITIVE}

@@ -272,3 +272,44 @@ def test_a_stop_beyond_the_stop_distance_says_how_far_it_is():
         assert reason in trace.reason
         assert [e.level for e in trace.events if e.kind == "stop_short"] == (
             [level] if level else [])
+
+
+class _TurnForever:
+    """An agent that never calls STOP: it turns on the spot until the step limit."""
+
+    def start_episode(self, goals):
+        pass
+
+    def reset(self, goal):
+        pass
+
+    def act(self, observation):
+        return Action.TURN_LEFT, None
+
+
+def test_success_at_the_step_limit_needs_stop_only_when_asked():
+    bed = HouseObject(1, "bed", Box((3.2, 1.5, 0.3), (1.2, 1.8, 0.6)), room_id=0)
+    house = box_room(5.0, 3.0, [bed])
+    episode = make_episodes([("box", house)], 1, 0, categories=["bed"],
+                            geodesic_band=(0.0, 30.0))[0]
+    episode.start_pose = Pose(2.3, 1.5, 0.0)  # 0.3 m from the bed's footprint
+    outcomes = {}
+    for needs_stop in (False, True):
+        env = SimEnv(house, success_needs_stop=needs_stop)
+        outcomes[needs_stop] = run_episode(env, _TurnForever(), episode, goal="bed",
+                                           episode_id="e", scene_id="box", max_steps=5)
+    lenient, strict = outcomes[False], outcomes[True]
+    assert lenient.stop_reason == strict.stop_reason == "max_steps"
+    assert lenient.success is True and lenient.spl == 1.0
+    assert strict.success is False and strict.spl == 0.0
+
+
+def test_the_config_key_reaches_the_simulator():
+    from app.episode_setup import sim_env
+    from effinav.config import resolve
+    from effinav.settings import RunConfig
+
+    house = box_room(5.0, 3.0, [])
+    assert sim_env(house, RunConfig()).success_needs_stop is False
+    config = resolve(RunConfig(), None, ["episode.success_needs_stop=true"])
+    assert sim_env(house, config).success_needs_stop is True

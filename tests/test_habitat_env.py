@@ -336,3 +336,38 @@ def test_the_habitat_agent_turns_and_steps_as_the_agent_plans(monkeypatch, val_m
     _, agent = setup.env._sim.configuration
     assert agent.action_space["turn_left"].actuation.amount == 15.0
     assert agent.action_space["move_forward"].actuation.amount == 0.2
+
+
+class _OntoTheGoal:
+    """Puts the stand-in simulator's agent on a goal view point, then turns until the step
+    limit or, with ``stop``, calls STOP there."""
+
+    def __init__(self, env, point, stop: bool):
+        self.env, self.point, self.stop = env, point, stop
+
+    def start_episode(self, goals):
+        pass
+
+    def reset(self, goal):
+        pass
+
+    def act(self, observation):
+        self.env._sim._state.position = self.point.copy()
+        return (Action.STOP if self.stop else Action.TURN_LEFT), None
+
+
+def test_habitat_success_needs_stop_as_in_habitat_lab(monkeypatch, val_mini, tmp_path):
+    from app.runner import run_episode
+
+    episode, _ = _stand_in_scene(monkeypatch, val_mini, tmp_path)
+    point = goal_view_points(episode)[0]
+    outcomes = {}
+    for stop in (False, True):
+        env = HabitatEnv(tmp_path)
+        outcomes[stop] = run_episode(env, _OntoTheGoal(env, point, stop), episode,
+                                     goal=episode.object_category, episode_id="e",
+                                     scene_id="s", max_steps=3)
+        assert env.is_success()  # standing on a view point either way
+        env.close()
+    assert outcomes[False].stop_reason == "max_steps" and outcomes[False].success is False
+    assert outcomes[True].stop_reason == "agent_stop" and outcomes[True].success is True

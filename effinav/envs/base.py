@@ -53,3 +53,8 @@ class Env(abc.ABC):
     def is_success(self) -> bool | None:
         """Whether stopping now would count as success; None where unknown."""
         return None
+
+    success_needs_stop: bool = False
+    """Whether only the agent's STOP can end an episode in success (habitat-lab's rule). When
+    False, an episode the step limit ends succeeds if the agent stands where stopping would
+    (:meth:`is_success`); the episode runner applies the rule."""

@@ -22,10 +22,9 @@ Success and SPL follow habitat-lab's ObjectNav measures, not our built-in simula
   annotated places the object can be seen from, so 0.1 m of them means "at a good viewing
   spot". Our SimEnv instead counts 1.0 m from the object's *footprint*
   (EpisodeConfig.success_distance); the two are not interchangeable and numbers from one must
-  not be compared with the other. habitat-lab also requires that STOP was called; the runner
-  only asks ``is_success`` when the agent stops or the step limit ends the episode (then
-  habitat-lab would say failure and we say what the distance says; the runner's stop reason
-  tells the two apart).
+  not be compared with the other. habitat-lab also requires that STOP was called, and so does
+  this env (``success_needs_stop``): an episode the step limit ends is a failure wherever the
+  agent stands.
 * **SPL**: habitat-lab's ``SPL`` measure, ``success * L* / max(L*, L)`` where ``L*`` is the
   geodesic distance to the view points measured *in the simulator at reset* (not the
   ``info.geodesic_distance`` of the episode file; GOAT files have none) and ``L`` sums the
@@ -247,6 +246,9 @@ def import_habitat_sim():
 class HabitatEnv(Env):
     """ObjectNav in Habitat scenes; one env serves many episodes and reloads the simulator
     only when the scene changes. ``scenes_dir`` is the scene dataset root."""
+
+    success_needs_stop = True
+    """habitat-lab's rule: only STOP ends an episode in success."""
 
     def __init__(self, scenes_dir, config: HabitatConfig | None = None) -> None:
         self.scenes_dir = Path(scenes_dir)

@@ -52,12 +52,15 @@ class SimEnv(Env):
 
     ``navgrid`` defaults to the house's navigable grid at the config's resolution and body
     radius. ``success_distance`` (metres from a goal object's footprint) defines the success
-    region, as in effinav.settings.EpisodeConfig; ``step_seconds`` spaces the timestamps.
+    region, as in effinav.settings.EpisodeConfig, and ``success_needs_stop`` whether the step
+    limit can end an episode in success (Env.success_needs_stop); ``step_seconds`` spaces the
+    timestamps.
     """
 
     def __init__(
         self, house: House, config: SimConfig | None = None, navgrid: NavGrid | None = None,
         success_distance: float = 1.0, step_seconds: float = 1.0,
+        success_needs_stop: bool = False,
     ) -> None:
         self.house = house
         self.config = config or SimConfig()
@@ -67,6 +70,7 @@ class SimEnv(Env):
             )
         self.navgrid = navgrid
         self.success_distance = success_distance
+        self.success_needs_stop = success_needs_stop
         self.step_seconds = step_seconds
         self.renderer = Renderer(build_scene(house), self.config)
         self.kinematics = Kinematics.from_config(self.navgrid.free, self.navgrid.spec, self.config)
