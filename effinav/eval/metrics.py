@@ -1,11 +1,9 @@
-"""ObjectNav metrics: success, SPL and EoS per episode, per scene and overall.
+"""ObjectNav metrics: SPL per episode, and SR, SPL and EoS per scene and overall.
 
-Success rule: an episode ends when the agent calls STOP or hits the step limit; either way it
-succeeds when its final position is within ``success_distance`` (1.0 m) of *any* goal
-instance's footprint polygon, measured as the straight-line distance in the floor plane (0
-inside the footprint). It is the same test as the goal cells of effinav.sim.navgrid. Being
-Euclidean, it counts a stop just behind a thin wall from the object; Habitat instead measures
-geodesic distance to view points.
+Success itself is the env's to say (SimEnv.is_success: the final position within
+``success_distance``, 1.0 m, of any listed goal instance's footprint; HabitatEnv: 0.1 m of a
+view point), and the episode runner applies the STOP rule (Env.success_needs_stop); this
+module only turns outcomes into numbers.
 
 SPL = success * L* / max(L, L*), with L the path driven and L* the episode's geodesic
 distance (1 when both are 0). EoS = SPL / SR: the mean efficiency of the successes. EoS is
@@ -18,10 +16,6 @@ from __future__ import annotations
 import statistics
 from collections.abc import Sequence
 from dataclasses import dataclass
-
-import numpy as np
-
-from effinav.polygon import distance_to_polygon
 
 
 @dataclass(frozen=True)
@@ -36,11 +30,6 @@ class EpisodeMetrics:
     shortest_path: float
     """L*: the episode's geodesic distance from the start to the nearest success region."""
     spl: float
-    distance_to_goal: float
-    """How far the final position is from the success region: the geodesic distance when the
-    caller gave one, else the straight-line distance (max(0, footprint distance - success
-    distance)). 0 for a success."""
-    distance_is_geodesic: bool
 
     @property
     def eos(self) -> float | None:
@@ -71,35 +60,6 @@ class Report:
     """Population standard deviation / mean of the per-scene EoS values."""
     scenes_without_eos: list[str]
     """Scenes with SR = 0, left out of the three statistics above."""
-
-
-def episode_metrics(
-    episode_id: str,
-    scene_id: str,
-    trajectory,
-    goal_footprints: Sequence,
-    shortest_path: float,
-    success_distance: float = 1.0,
-    geodesic_to_goal: float | None = None,
-) -> EpisodeMetrics:
-    """Measure one episode from the agent's positions (N x 2, start first, final last) and the
-    footprint polygons (M x 2 each) of every goal instance."""
-    positions = np.asarray(trajectory, dtype=np.float64).reshape(-1, 2)
-    if len(positions) == 0:
-        raise ValueError(f"episode {episode_id!r}: trajectory is empty")
-    if not goal_footprints:
-        raise ValueError(f"episode {episode_id!r}: goal_footprints is empty")
-    path_length = float(np.linalg.norm(np.diff(positions, axis=0), axis=1).sum())
-    to_footprint = min(float(distance_to_polygon(positions[-1], fp)) for fp in goal_footprints)
-    success = to_footprint <= success_distance
-    spl = spl_of(success, path_length, shortest_path)
-    if geodesic_to_goal is None:
-        distance, geodesic = max(0.0, to_footprint - success_distance), False
-    else:
-        distance, geodesic = float(geodesic_to_goal), True
-    return EpisodeMetrics(
-        episode_id, scene_id, success, path_length, float(shortest_path), spl, distance, geodesic
-    )
 
 
 def spl_of(success: bool, path_length: float, shortest_path: float) -> float:

@@ -8,7 +8,6 @@ prints percentages as the paper does.
 
 from __future__ import annotations
 
-import math
 import re
 import statistics
 from collections import Counter
@@ -26,14 +25,11 @@ def _natural(text: str) -> list:
 
 def line_metrics(line: dict) -> EpisodeMetrics:
     """The metrics record of one result line (an error line is a failure with SPL 0)."""
-    distance = line.get("distance_to_goal")
     return EpisodeMetrics(
         episode_id=str(line["episode_id"]), scene_id=str(line["scene_id"]),
         success=bool(line.get("success")), path_length=float(line.get("path_length") or 0.0),
         shortest_path=float(line.get("geodesic_distance") or 0.0),
         spl=float(line.get("spl") or 0.0),
-        distance_to_goal=math.nan if distance is None else float(distance),
-        distance_is_geodesic=True,
     )
 
 
