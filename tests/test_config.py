@@ -72,7 +72,10 @@ def test_nan_is_outside_every_bound():
      "'go2.min_linear_speed' must be at most max_linear_speed = 0.04, got 0.05"),
     (["agent.turn_deg=15"],  # the default 12 turns would spin half a circle
      "'agent.spin_turns' = 12 turns of agent.turn_deg = 15 make 180 degrees, not a full look "
-     "around; set agent.spin_turns=24 (or 0 for no spin)"),
+     "around; set agent.spin_turns=24 (or 0 for no spin) and agent.max_idle_decisions=24"),
+    (["agent.turn_deg=15", "agent.spin_turns=0"],  # the last look before giving up, too
+     "'agent.max_idle_decisions' = 12 turns of agent.turn_deg = 15 make 180 degrees, not a "
+     "full last look around; set agent.max_idle_decisions=24"),
 ])
 def test_rules_between_settings_name_the_key(overrides, message):
     with pytest.raises(ConfigError, match=re.escape(message)):
@@ -80,12 +83,15 @@ def test_rules_between_settings_name_the_key(overrides, message):
 
 
 @pytest.mark.parametrize("overrides", [
-    ["agent.turn_deg=15", "agent.spin_turns=24"], ["agent.turn_deg=15", "agent.spin_turns=0"],
-    ["agent.turn_deg=7", "agent.spin_turns=52"],  # 364 degrees: turns come whole
+    ["agent.turn_deg=15", "agent.spin_turns=24", "agent.max_idle_decisions=24"],
+    ["agent.turn_deg=15", "agent.spin_turns=0", "agent.max_idle_decisions=30"],
+    ["agent.turn_deg=7", "agent.spin_turns=52", "agent.max_idle_decisions=52"],  # 364 degrees
+    ["agent.turn_deg=45"],  # 12 turns of 45 degrees: more than a circle is fine
 ])
 def test_a_spin_of_at_least_a_full_circle_or_none_is_accepted(overrides):
     config = resolve(RunConfig(), None, overrides)
-    assert config.agent.spin_turns * config.agent.turn_deg in (0, 360, 364)
+    assert config.agent.spin_turns * config.agent.turn_deg in (0, 360, 364, 540)
+    assert config.agent.max_idle_decisions * config.agent.turn_deg >= 360
 
 
 def test_a_yaml_file_is_checked_too(tmp_path):
@@ -136,5 +142,6 @@ def test_the_agent_must_plan_with_the_bodys_turn_and_step(body, overrides, messa
     agent_side = [o.replace(f"{body}.", "agent.").replace("turn_angle_deg", "turn_deg")
                   .replace("forward_distance", "forward_step") for o in overrides]
     turns = [float(o.split("=")[1]) for o in agent_side if o.startswith("agent.turn_deg=")]
-    spin = [f"agent.spin_turns={math.ceil(360 / t)}" for t in turns]  # still a full circle
+    spin = [f"agent.{key}={math.ceil(360 / t)}" for t in turns  # still full circles
+            for key in ("spin_turns", "max_idle_decisions")]
     require_matching_body(resolve(RunConfig(), None, overrides + agent_side + spin), body)

@@ -328,6 +328,7 @@ def test_the_habitat_agent_turns_and_steps_as_the_agent_plans(monkeypatch, val_m
 
     episode, _ = _stand_in_scene(monkeypatch, val_mini, tmp_path)
     config = resolve(RunConfig(), None, ["agent.turn_deg=15", "agent.spin_turns=24",
+                                         "agent.max_idle_decisions=24",
                                          "agent.forward_step=0.2"])
     args = argparse.Namespace(episodes=str(shared_path(*VAL_MINI, "val_mini.json.gz")),
                               scenes_dir=str(tmp_path), episode_id=episode.episode_id)

@@ -96,8 +96,9 @@ class AgentConfig:
     """Distance to a frontier cell at which it counts as reached, metres."""
     max_idle_decisions: int = 12
     """Stop after this many consecutive steps with no reachable target at all, turning in
-    place meanwhile (12 x 30 degrees: one more look all round before concluding that all
-    reachable space is explored)."""
+    place meanwhile: one more look all round before concluding that all reachable space is
+    explored. A count of turns (12 x 30 degrees); fewer than make a full circle of
+    ``turn_deg`` are refused."""
     memory_every: int = 5
     """Look for the episode's other goal categories every this many steps (object memory)."""
     memory_merge_distance: float = 1.0
@@ -118,12 +119,22 @@ class AgentConfig:
     }
 
     def check(self) -> None:
+        """The spin and the last look before giving up are full circles: with 15 degree
+        turns the default 12 turns look at half the room and say nothing."""
+        needed = math.ceil(360.0 / self.turn_deg - 1e-9)
+        idle_short = self.max_idle_decisions < needed
+        also = f" and agent.max_idle_decisions={needed}" if idle_short else ""
         turned = self.spin_turns * self.turn_deg
-        if 0 < turned < 360.0 - 1e-6:  # 15 degree turns with the default 12: a half circle
-            needed = math.ceil(360.0 / self.turn_deg - 1e-9)
+        if 0 < self.spin_turns < needed:
             raise SettingError("spin_turns", f"= {self.spin_turns} turns of agent.turn_deg = "
                                f"{self.turn_deg:g} make {turned:g} degrees, not a full look "
-                               f"around; set agent.spin_turns={needed} (or 0 for no spin)")
+                               f"around; set agent.spin_turns={needed} (or 0 for no "
+                               f"spin){also}")
+        if idle_short:
+            raise SettingError("max_idle_decisions", f"= {self.max_idle_decisions} turns of "
+                               f"agent.turn_deg = {self.turn_deg:g} make "
+                               f"{self.max_idle_decisions * self.turn_deg:g} degrees, not a "
+                               f"full last look around; set agent.max_idle_decisions={needed}")
 
 
 def plannable(topdown: TopDownMap, radius: float) -> np.ndarray:
