@@ -16,7 +16,7 @@ def add_agent_args(parser: argparse.ArgumentParser, default: str = "frontier") -
     parser.add_argument("--agent", default=default, choices=AGENTS,
                         help=f"which policy drives the robot (default {default})")
     vlm = parser.add_argument_group("VLM (for --agent effinav)")
-    vlm.add_argument("--vlm", default="oracle",
+    vlm.add_argument("--vlm", default=None,
                      help="openai | transformers | oracle[:ERROR_RATE] | replay:FILE.jsonl "
                           "(default oracle, the offline ground-truth stand-in)")
     vlm.add_argument("--vlm-url", help="OpenAI-compatible endpoint, e.g. "
@@ -81,15 +81,50 @@ def build_detector(args: argparse.Namespace, config: RunConfig, has_ground_truth
     return VLMDetector(vlm, segmenter=make_segmenter(getattr(args, "segmenter", "depth")))
 
 
+def check_vlm_args(args: argparse.Namespace, has_ground_truth: bool = True) -> None:
+    """Before anything runs: a ValueError when ``--vlm`` names a backend this run never asks
+    (``--agent frontier --vlm openai`` measured the frontier agent and said nothing), or when
+    an ``--vlm openai`` server does not answer or refuses the key (otherwise every decision
+    of every episode would wait out its retries and fall back to the nearest frontier)."""
+    if not _asks_vlm(args, has_ground_truth):
+        if getattr(args, "vlm", None) is not None:
+            raise ValueError(f"--vlm {args.vlm} is never asked: the {args.agent} agent makes "
+                             "no VLM decisions and --detector does not ground with it; use "
+                             "--agent effinav, or --detector vlm")
+        return
+    from effinav.vlm.base import VLMError
+
+    check = getattr(build_vlm(args), "check_server", None)
+    if check is not None:
+        try:
+            check()
+        except VLMError as exc:
+            raise ValueError(str(exc)) from None
+
+
+def _asks_vlm(args: argparse.Namespace, has_ground_truth: bool) -> bool:
+    """Whether this run's agent or detector asks the ``--vlm`` backend (see build_detector)."""
+    if getattr(args, "agent", "frontier") == "effinav":
+        return True
+    detector = getattr(args, "detector", "auto")
+    return detector == "vlm" or (detector == "auto" and not has_ground_truth
+                                 and not _is_oracle(args))
+
+
+def vlm_spec(args: argparse.Namespace) -> str:
+    """``--vlm`` as given, or the default: the oracle stand-in."""
+    return getattr(args, "vlm", None) or "oracle"
+
+
 def _is_oracle(args: argparse.Namespace) -> bool:
     """Whether --vlm names the offline ground-truth stand-in (``oracle`` or ``oracle:RATE``)."""
-    return str(getattr(args, "vlm", "oracle") or "oracle").split(":", 1)[0] == "oracle"
+    return vlm_spec(args).split(":", 1)[0] == "oracle"
 
 
 def build_vlm(args: argparse.Namespace, room_lookup=None):
     from effinav.vlm.factory import make_vlm
 
-    vlm = make_vlm(getattr(args, "vlm", "oracle"), url=getattr(args, "vlm_url", None),
+    vlm = make_vlm(vlm_spec(args), url=getattr(args, "vlm_url", None),
                    model=getattr(args, "vlm_model", None),
                    timeout=getattr(args, "vlm_timeout", None))
     if getattr(vlm, "is_stand_in", False) and room_lookup is not None:

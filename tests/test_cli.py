@@ -150,6 +150,14 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
      "argument --vlm-timeout: must be above 0, got -1"),
     (["run", "--vlm-timeout", "nan", "--max-steps", "2"],
      "argument --vlm-timeout: must be above 0"),
+    (["run", "--vlm", "openai", "--max-steps", "2"],  # the frontier agent asks no VLM
+     "--vlm openai is never asked: the frontier agent makes no vlm decisions"),
+    (["run", "--agent", "effinav", "--vlm", "openai", "--vlm-url", "http://127.0.0.1:1/v1",
+      "--max-steps", "2"], "no openai-compatible vlm server answers at http://127.0.0.1:1/v1"),
+    (["eval", "--episodes", str(shared_path("habitat", "objectnav_hm3d_v2_val_mini",
+                                             "val_mini.json.gz")),
+      "--out", "o", "--agent", "effinav", "--vlm", "openai", "--vlm-url",
+      "http://127.0.0.1:1/v1"], "no openai-compatible vlm server answers"),
 ])
 def test_bad_input_is_one_clear_line(args, words, tmp_path):
     result = effinav(*args, "--out", str(tmp_path / "x.rrd")) if args[0] == "run" \
@@ -244,3 +252,17 @@ def test_a_reader_that_stops_early_gets_no_traceback():
         os.close(write_end)
     assert writer.returncode == 1
     assert "Traceback" not in writer.stderr and "Error" not in writer.stderr, writer.stderr
+
+
+def test_a_run_asks_the_vlm_server_once_before_it_starts():
+    from tests.test_vlm_openai import FakeServer
+
+    server = FakeServer()
+    server.replies = [(200, json.dumps({"data": [{"id": "served-model"}]}).encode(), 0.0)]
+    try:
+        result = effinav("run", "--agent", "effinav", "--vlm", "openai", "--vlm-url", server.url,
+                         "--max-steps", "2", "--no-save", "--json")
+    finally:
+        server.close()
+    assert result.returncode == 0, result.stderr
+    assert [r["path"] for r in server.requests] == ["/v1/models"]  # two steps of the spin

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from effinav.vlm import ask_choice
+from effinav.vlm.base import VLMError
 from effinav.vlm.openai_client import OpenAICompatibleVLM, image_data_url
 
 KEY = "sk-test-secret-0123456789"
@@ -269,3 +270,39 @@ def test_an_address_that_is_not_http_is_refused_at_once(url):
 def test_png_data_url_round_trips():
     image = rgb_image()
     np.testing.assert_array_equal(decode_data_url(image_data_url(image)), image)
+
+
+def _closed_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def test_the_server_check_says_when_nothing_answers():
+    vlm = OpenAICompatibleVLM(f"http://127.0.0.1:{_closed_port()}/v1", model="m")
+    with pytest.raises(VLMError, match="no OpenAI-compatible VLM server answers at http://"):
+        vlm.check_server()
+
+
+@pytest.mark.parametrize("status", [401, 403])
+def test_the_server_check_says_when_the_key_is_refused(server, status):
+    server.replies = [(status, b'{"error": "invalid key"}', 0.0)]
+    with pytest.raises(VLMError, match="refuses the API key"):
+        client(server).check_server()
+
+
+@pytest.mark.parametrize("status", [404, 503, 429])
+def test_a_server_without_a_model_list_or_busy_now_passes_the_check(server, status):
+    server.replies = [(status, b'{"error": "x"}', 0.0)]
+    vlm = client(server)
+    vlm.check_server()
+    assert [r["path"] for r in server.requests] == ["/v1/models"] and vlm.model == "qwen2.5-vl-7b"
+
+
+def test_the_server_check_learns_the_model(server):
+    server.replies = [(200, json.dumps({"data": [{"id": "served-model"}]}).encode(), 0.0),
+                      (200, completion("ok"), 0.0)]
+    vlm = client(server, model=None)
+    vlm.check_server()
+    assert vlm.model == "served-model" and vlm.ask([], "q").text == "ok"
+    assert [r["path"] for r in server.requests] == ["/v1/models", "/v1/chat/completions"]

@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 import sys
 
-from app.agent_setup import add_agent_args, build_agent
+from app.agent_setup import add_agent_args, build_agent, check_vlm_args
 from app.commands.common import (
     add_config_args,
     add_parser,
@@ -63,6 +63,7 @@ def main(args) -> int:
         raise ValueError("--allow-motion needs --robot go2")
     if args.robot == "go2":
         require_matching_body(config, "go2")
+    check_vlm_args(args, has_ground_truth=False)
     agent = build_agent(args, config, has_ground_truth=False)
     setup = build_live_setup(args, config.go2)
     sinks = SinkOptions.from_args(args, default_name=f"live-{args.agent}-"

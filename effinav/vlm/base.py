@@ -19,6 +19,9 @@ import numpy as np
 class VLMError(Exception):
     """A failure that asking again will not fix (bad request, missing model, replay exhausted)."""
 
+    status: int | None = None
+    """The HTTP status, when a server answered with an error one."""
+
 
 class RetryableVLMError(VLMError):
     """A failure that may go away if asked again (timeout, connection refused, HTTP 5xx / 429)."""

@@ -107,14 +107,35 @@ class OpenAICompatibleVLM(VLM):
     def _model_name(self) -> str:
         """The configured model, else the first one the server lists (asked once)."""
         if self.model is None:
-            listing = self._request(f"{self.base_url}/models", None)
-            try:
-                self.model = str(listing["data"][0]["id"])
-            except (KeyError, IndexError, TypeError):
-                raise VLMError(
-                    f"no --vlm-model given and {self.base_url}/models lists no model"
-                ) from None
+            self.model = self._first_model(self._request(f"{self.base_url}/models", None))
         return self.model
+
+    def _first_model(self, listing) -> str:
+        try:
+            return str(listing["data"][0]["id"])
+        except (KeyError, IndexError, TypeError):
+            raise VLMError(
+                f"no --vlm-model given and {self.base_url}/models lists no model"
+            ) from None
+
+    def check_server(self) -> None:
+        """Raise VLMError when nothing answers at the URL or the server refuses the key; and
+        learn the model name if none was given. One GET of ``/models``, before a run starts:
+        otherwise every decision of every episode waits out its retries and falls back, and a
+        whole evaluation quietly measures the nearest-frontier agent. A server without that
+        endpoint (HTTP 404), or busy now (5xx, 429), is there and passes."""
+        try:
+            listing = self._request(f"{self.base_url}/models", None)
+        except VLMError as exc:
+            if exc.status is None:
+                raise VLMError(f"no OpenAI-compatible VLM server answers at {self.base_url}: {exc} "
+                               "(start the server, or check --vlm-url)") from None
+            if exc.status in (401, 403):
+                raise VLMError(f"the VLM server at {self.base_url} refuses the API key "
+                               f"(EFFINAV_VLM_API_KEY / OPENAI_API_KEY): {exc}") from None
+            return
+        if self.model is None:
+            self.model = self._first_model(listing)
 
     def _request(self, url: str, body: dict | None) -> dict:
         """POST ``body`` (or GET when None) and return the decoded JSON reply."""
@@ -129,9 +150,10 @@ class OpenAICompatibleVLM(VLM):
         except urllib.error.HTTPError as exc:
             detail = self._redact(exc.read().decode("utf-8", "replace").strip()[:500])
             message = f"HTTP {exc.code} {exc.reason} from {url}: {detail}"
-            if exc.code == 429 or exc.code >= 500:
-                raise RetryableVLMError(message) from None
-            raise VLMError(f"{message} (check --vlm-url, --vlm-model and the API key)") from None
+            error = (RetryableVLMError(message) if exc.code == 429 or exc.code >= 500 else
+                     VLMError(f"{message} (check --vlm-url, --vlm-model and the API key)"))
+            error.status = exc.code
+            raise error from None
         except TimeoutError:
             raise RetryableVLMError(f"no reply from {url} within {self.timeout_s} s") from None
         except urllib.error.URLError as exc:
