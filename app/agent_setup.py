@@ -85,7 +85,8 @@ def check_vlm_args(args: argparse.Namespace, has_ground_truth: bool = True) -> N
     """Before anything runs: a ValueError when ``--vlm`` names a backend this run never asks
     (``--agent frontier --vlm openai`` measured the frontier agent and said nothing), or when
     an ``--vlm openai`` server does not answer or refuses the key (otherwise every decision
-    of every episode would wait out its retries and fall back to the nearest frontier)."""
+    of every episode would wait out its retries and fall back to the nearest frontier).
+    Without ``--vlm-model`` the model the server lists becomes ``args.vlm_model``."""
     if not _asks_vlm(args, has_ground_truth):
         if getattr(args, "vlm", None) is not None:
             raise ValueError(f"--vlm {args.vlm} is never asked: the {args.agent} agent makes "
@@ -94,12 +95,15 @@ def check_vlm_args(args: argparse.Namespace, has_ground_truth: bool = True) -> N
         return
     from effinav.vlm.base import VLMError
 
-    check = getattr(build_vlm(args), "check_server", None)
+    vlm = build_vlm(args)
+    check = getattr(vlm, "check_server", None)
     if check is not None:
         try:
             check()
         except VLMError as exc:
             raise ValueError(str(exc)) from None
+        if getattr(args, "vlm_model", None) is None and getattr(vlm, "model", None):
+            args.vlm_model = vlm.model  # the served one: run.json says which model answered
 
 
 def _asks_vlm(args: argparse.Namespace, has_ground_truth: bool) -> bool:
