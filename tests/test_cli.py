@@ -150,6 +150,8 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
      "argument --vlm-timeout: must be above 0, got -1"),
     (["run", "--vlm-timeout", "nan", "--max-steps", "2"],
      "argument --vlm-timeout: must be above 0"),
+    (["run", "--agent", "effinav", "--vlm", "replay:nothere.jsonl", "--max-steps", "2"],
+     "--vlm replay:nothere.jsonl: no answers file there"),
     (["run", "--vlm", "openai", "--max-steps", "2"],  # the frontier agent asks no VLM
      "--vlm openai is never asked: the frontier agent makes no vlm decisions"),
     (["run", "--agent", "effinav", "--vlm", "openai", "--vlm-url", "http://127.0.0.1:1/v1",

@@ -9,6 +9,7 @@ is the text after the colon (or None) and returns a :class:`VLM`.
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 
 from effinav.vlm.base import VLM
 from effinav.vlm.openai_client import DEFAULT_URL, OpenAICompatibleVLM
@@ -77,6 +78,9 @@ def _build_transformers(arg, url, model, timeout, **kw) -> VLM:
 def _build_replay(arg, url, model, timeout, **kw) -> VLM:
     if not arg:
         raise ValueError("--vlm replay needs the answers file: --vlm replay:FILE.jsonl")
+    if not Path(arg).is_file():
+        raise ValueError(f"--vlm replay:{arg}: no answers file there (one "
+                         '{"answer": "..."} per line)')
     return ReplayVLM(arg, **kw)
 
 
