@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import errno
+import math
 import re
 import socket
 from dataclasses import dataclass
@@ -51,10 +52,40 @@ def add_server_args(parser: argparse.ArgumentParser, memory_limit: str) -> None:
     parser.add_argument("--web-port", type=port_number, default=9090,
                         help="web viewer port for --serve")
     parser.add_argument(
-        "--server-memory-limit", default=memory_limit,
+        "--server-memory-limit", type=memory_limit_text, default=memory_limit,
         help="how much data --serve keeps before dropping the oldest "
              f"(e.g. 512MiB, 2GiB; default {memory_limit})",
     )
+
+
+MEMORY_UNITS = ("KiB", "MiB", "GiB", "TiB", "kB", "MB", "GB", "TB", "B")
+"""The byte units Rerun's memory limits take (``10KB`` and ``1G`` are refused)."""
+
+
+def memory_limit_text(text: str) -> str:
+    """An argparse ``type``: a memory limit Rerun takes, ``512MiB``, ``1.5GB`` or ``50%``.
+    Rerun checks it only once its server starts (``replay`` then dies after printing the
+    address it serves at; ``--serve`` of a run logs the error on a thread)."""
+    value = text.strip()
+    share = value.endswith("%")
+    unit = "%" if share else next((u for u in MEMORY_UNITS if value.endswith(u)), "")
+    amount = _finite(value[: len(value) - len(unit)]) if unit or value == "0" else None
+    if amount is None:
+        raise argparse.ArgumentTypeError(
+            f"must be a size such as 512MiB, 2GiB or 1.5GB, or a share of the RAM such as "
+            f"50% (units: {', '.join(MEMORY_UNITS)}), got {text!r}")
+    if amount < 0 or (share and amount > 100):
+        raise argparse.ArgumentTypeError(f"must be {'from 0 to 100 %' if share else 'at least 0'}"
+                                         f", got {text!r}")
+    return text
+
+
+def _finite(text: str) -> float | None:
+    try:
+        number = float(text)
+    except ValueError:
+        return None
+    return number if math.isfinite(number) else None
 
 
 def port_number(text: str) -> int:

@@ -86,3 +86,11 @@ def test_an_out_that_cannot_be_written_is_named(runs, tmp_path, capsys):
     assert "cannot write the recording to" in capsys.readouterr().err
     assert main(["compare", str(runs[0]), str(runs[1]), "--out", str(tmp_path)]) == 2
     assert "is a folder" in capsys.readouterr().err
+
+
+def test_an_out_that_is_one_of_the_runs_is_refused(runs, capsys):
+    """It used to be replaced by the side-by-side recording: that run's recording was lost."""
+    before = runs[1].read_bytes()
+    assert main(["compare", str(runs[0]), str(runs[1]), "--out", str(runs[1])]) == 2
+    assert "is one of the recordings compared" in capsys.readouterr().err
+    assert runs[1].read_bytes() == before

@@ -94,6 +94,15 @@ def test_inspect_dump_writes_png(recorded, tmp_path, capsys):
     assert "wrote" in capsys.readouterr().out
 
 
+def test_inspect_dump_onto_a_file_is_one_line(recorded, tmp_path, capsys):
+    blocker = tmp_path / "taken"
+    blocker.write_text("")
+    assert main(["inspect", str(recorded), "--step", str(DECISION_STEP), "--dump",
+                 str(blocker)]) == 2
+    err = capsys.readouterr().err
+    assert f"--dump {blocker}: cannot make that folder" in err and "Traceback" not in err
+
+
 def test_inspect_rejects_unknown_step_and_missing_file(recorded, tmp_path, capsys):
     assert main(["inspect", str(recorded), "--step", "99", "--dump", str(tmp_path)]) == 2
     assert main(["inspect", str(tmp_path / "none.rrd")]) == 2

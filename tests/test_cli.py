@@ -220,6 +220,9 @@ SERVER_FLAG_ERRORS = [
      "--grpc-port and --web-port are both 9300; the gRPC server and the web viewer need"),
     (["--bind", "999.1.1.1"], "--bind 999.1.1.1 is not an address"),
     (["--bind", "192.0.2.7"], "--bind 192.0.2.7 is not an address of this machine"),
+    (["--server-memory-limit", "10KB"],  # Rerun says kB; replay died after printing its URL
+     "argument --server-memory-limit: must be a size such as 512MiB"),
+    (["--server-memory-limit", "150%"], "argument --server-memory-limit: must be from 0 to 100 %"),
 ]
 """--serve's flags that cannot work, each a traceback or a Rerun thread's log line before;
 ``effinav replay --serve`` is checked with the same list (tests/test_app_viewer.py)."""
@@ -268,3 +271,17 @@ def test_a_run_asks_the_vlm_server_once_before_it_starts():
         server.close()
     assert result.returncode == 0, result.stderr
     assert [r["path"] for r in server.requests] == ["/v1/models"]  # two steps of the spin
+
+
+def test_memory_limits_are_those_rerun_takes():
+    """Checked by hand against Rerun 0.41's viewer: it takes each of the first list and
+    refuses each of the second ("Bad --server-memory-limit")."""
+    import argparse
+
+    from app.sinks import memory_limit_text
+
+    for text in ("512MiB", "2GiB", "1.5GB", "10kB", "100B", "1 GB", "0", "50%", "0.5%", "100%"):
+        assert memory_limit_text(text) == text
+    for text in ("10KB", "100", "abc", "512mib", "1G", "1PB", "150%", "-1GB", "infGB"):
+        with pytest.raises(argparse.ArgumentTypeError):
+            memory_limit_text(text)

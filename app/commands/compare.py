@@ -50,6 +50,9 @@ def register(sub) -> None:
 
 
 def main(args) -> int:
+    if args.out and Path(args.out).resolve() in (Path(args.a).resolve(), Path(args.b).resolve()):
+        raise ValueError(f"--out {args.out} is one of the recordings compared; writing it would "
+                         "replace that run's recording: give another file")
     content = None if args.out else SUMMARY_CONTENT
     runs = (Recording(args.a, content), Recording(args.b, content))
     summary = compare(*runs)

@@ -74,15 +74,19 @@ def summarise(recording: Recording, step: int | None = None) -> dict:
 
 def _require_step(recording: Recording, step: int) -> None:
     """A step the recording does not hold is an error, not an empty report."""
-    if step not in recording.steps():
-        raise ValueError(f"step {step} is not in {recording.path} "
-                         f"(it has steps {_span(recording.steps())})")
+    steps = recording.steps()
+    if step not in steps:
+        held = f"it has steps {_span(steps)}" if steps else "it holds no steps: not an episode"
+        raise ValueError(f"step {step} is not in {recording.path} ({held})")
 
 
 def dump_step(recording: Recording, step: int, folder: Path) -> list[str]:
     """Write step ``step``'s VLM images and camera frame as PNG, and its exchanges as JSON."""
     _require_step(recording, step)
-    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:  # a file of that name, or nowhere to write
+        raise ValueError(f"--dump {folder}: cannot make that folder ({exc.strerror})") from None
     images = [(f"vlm_{name}", blob) for name, blob in vlm_images(recording, step)]
     rgb = camera_rgb(recording, step)
     if rgb is not None:
