@@ -73,7 +73,10 @@ def _check_unique(episodes: list[ObjectNavEpisode], source: str) -> None:
 def evaluate(run: EvalRun) -> dict:
     """Run every episode not yet in results.jsonl, then write the summary, report, plots."""
     _check_unique(run.episodes, run.episodes_file)
-    run.out.mkdir(parents=True, exist_ok=True)
+    try:
+        run.out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:  # a file of that name (the episode file, say), or nowhere to write
+        raise ValueError(f"--out {run.out}: cannot make that folder ({exc.strerror})") from None
     info = describe_run(run)
     done = _prepare(run, info)
     keys = {result_key(line) for line in done}

@@ -152,6 +152,9 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
      "argument --vlm-timeout: must be above 0"),
     (["run", "--agent", "effinav", "--vlm", "replay:nothere.jsonl", "--max-steps", "2"],
      "--vlm replay:nothere.jsonl: no answers file there"),
+    (["eval", "--episodes", str(shared_path("habitat", "objectnav_hm3d_v2_val_mini",
+                                             "val_mini.json.gz")), "--out", "README.md"],
+     "--out readme.md: cannot make that folder (file exists)"),
     (["run", "--vlm", "openai", "--max-steps", "2"],  # the frontier agent asks no VLM
      "--vlm openai is never asked: the frontier agent makes no vlm decisions"),
     (["run", "--agent", "effinav", "--vlm", "openai", "--vlm-url", "http://127.0.0.1:1/v1",
