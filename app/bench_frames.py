@@ -33,7 +33,7 @@ steps, so the frames cover every mode (the benches report how many steps they go
 def bench_args(seed: int = BENCH_SEED, goal: str = "bed") -> argparse.Namespace:
     """The arguments ``effinav run --env sim --agent frontier`` would parse."""
     return argparse.Namespace(env="sim", goal=goal, seed=seed, rooms=None, houses=None,
-                              assets=None, house_index=0, episodes=None, episode_id=None,
+                              assets=None, house_index=None, episodes=None, episode_id=None,
                               agent="frontier")
 
 

@@ -31,11 +31,12 @@ ENVS = (*SIM_ENVS, "habitat", "kinect-playback")
 
 def add_episode_args(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("episode")
-    group.add_argument("--env", default="sim", choices=ENVS,
+    group.add_argument("--env", default=None, choices=ENVS,
                        help="sim: a generated house; procthor: a ProcTHOR house; habitat: a "
                             "stored episode in habitat-sim (needs --episodes and --scenes-dir); "
                             "kinect-playback: a recorded Azure Kinect clip (needs --recording; "
-                            "default sim)")
+                            "default: kinect-playback with --recording, procthor with --houses "
+                            "and no --episodes, else sim)")
     group.add_argument("--goal", default=None,
                        help="goal category, e.g. bed, toilet, 'table lamp' (default bed)")
     group.add_argument("--goals", default=None,
@@ -47,8 +48,8 @@ def add_episode_args(parser: argparse.ArgumentParser) -> None:
                        help="number of rooms of the generated house (1-10, default: by seed)")
     group.add_argument("--houses", metavar="FILE", help="ProcTHOR houses .jsonl.gz")
     group.add_argument("--assets", metavar="FILE", help="ProcTHOR asset-database.json")
-    group.add_argument("--house-index", type=int_at_least(0), default=0,
-                       help="house of --houses to load")
+    group.add_argument("--house-index", type=int_at_least(0), default=None,
+                       help="house of --houses to load (default 0)")
     group.add_argument("--episodes", metavar="FILE", help="episode file (Habitat schema)")
     group.add_argument("--episode-id", help="which episode of --episodes to run")
     group.add_argument("--recording", metavar="FILE.mkv",
@@ -84,11 +85,12 @@ class EpisodeSetup:
 def build_episode(args: argparse.Namespace, config: RunConfig) -> EpisodeSetup:
     """The house, the episode and an env ready to reset, or a ValueError naming the problem
     (a RealSetup, without house or ground truth, for ``--env kinect-playback``)."""
-    if getattr(args, "env", None) == "kinect-playback":
+    env = chosen_env(args)
+    if env == "kinect-playback":
         from app.real_setup import build_kinect_playback
 
         return build_kinect_playback(args, config)
-    if getattr(args, "env", None) == "habitat":
+    if env == "habitat":
         return habitat_episode_setup(args, config)
     if args.episodes:
         return stored_episode_setup(_stored_episode(args), args.houses, args.assets, config)
@@ -152,19 +154,37 @@ def _goals(args: argparse.Namespace) -> list[str]:
     return [canonical_category(args.goal or "bed")]
 
 
+def chosen_env(args: argparse.Namespace) -> str:
+    """``--env``, or what the other flags ask for: ``--recording`` a Kinect clip, ``--houses``
+    alone a ProcTHOR house (both were ignored, and a generated house run, without their
+    ``--env``). A flag the env never reads is an error rather than silently dropped."""
+    env = getattr(args, "env", None)
+    houses, episodes = getattr(args, "houses", None), getattr(args, "episodes", None)
+    if env is None:
+        env = ("kinect-playback" if getattr(args, "recording", None) else
+               "procthor" if houses and not episodes else "sim")
+    if env == "sim" and houses and not episodes:
+        raise ValueError("--houses loads a ProcTHOR house, which --env sim does not: use "
+                         "--env procthor (or leave --env out)")
+    if getattr(args, "house_index", None) is not None and env != "procthor":
+        raise ValueError("--house-index picks a house of --houses: it needs --env procthor "
+                         "(a stored episode names its own house)")
+    return env
+
+
 def _house_for(args: argparse.Namespace, goals: list[str]) -> tuple[House, str]:
-    if args.env == "procthor":
+    if chosen_env(args) == "procthor":
         if not args.houses or not args.assets:
             raise ValueError("--env procthor needs --houses FILE and --assets FILE")
         from effinav.sim.procthor import load_procthor_house
 
-        house = load_procthor_house(Path(args.houses), args.house_index, Path(args.assets))
+        index = args.house_index or 0
+        house = load_procthor_house(Path(args.houses), index, Path(args.assets))
         missing = [g for g in goals if g not in house.categories()]
         if missing:
             present = ", ".join(sorted(house.categories()))
-            raise ValueError(f"ProcTHOR house {args.house_index} has no {missing}; it has: "
-                             f"{present}")
-        return house, procthor_scene_id(args.houses, args.house_index)
+            raise ValueError(f"ProcTHOR house {index} has no {missing}; it has: {present}")
+        return house, procthor_scene_id(args.houses, index)
     from effinav.sim.procedural import generate_house
 
     house = generate_house(args.seed, num_rooms=args.rooms, required_categories=tuple(goals))

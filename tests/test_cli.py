@@ -68,6 +68,16 @@ def test_run_procthor_house(tmp_path):
     assert summary["steps"] <= 30
 
 
+def test_houses_alone_mean_a_procthor_house(tmp_path):
+    """Without --env procthor, --houses and --house-index were ignored: a generated house ran."""
+    houses = shared_path("procthor", "houses-train.jsonl.gz")
+    assets = shared_path("procthor", "asset-database.json")
+    result = effinav("run", "--houses", str(houses), "--assets", str(assets), "--house-index",
+                     "3", "--max-steps", "2", "--json", "--no-save")
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["scene_id"] == "procthor/houses-train.jsonl.gz/3"
+
+
 def test_episodes_make_info_and_run_stored_episode(tmp_path):
     path = tmp_path / "eps.json.gz"
     made = effinav("episodes", "make", "--generated", "2", "--per-house", "2", "--seed", "5",
@@ -155,6 +165,10 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
     (["eval", "--episodes", str(shared_path("habitat", "objectnav_hm3d_v2_val_mini",
                                              "val_mini.json.gz")), "--out", "README.md"],
      "--out readme.md: cannot make that folder (file exists)"),
+    (["run", "--env", "sim", "--houses", "h.jsonl.gz", "--max-steps", "2"],
+     "--houses loads a procthor house, which --env sim does not"),
+    (["run", "--house-index", "3", "--max-steps", "2"],
+     "--house-index picks a house of --houses: it needs --env procthor"),
     (["run", "--vlm", "openai", "--max-steps", "2"],  # the frontier agent asks no VLM
      "--vlm openai is never asked: the frontier agent makes no vlm decisions"),
     (["run", "--agent", "effinav", "--vlm", "openai", "--vlm-url", "http://127.0.0.1:1/v1",

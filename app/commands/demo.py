@@ -32,7 +32,7 @@ def register(sub) -> None:
 def main(args) -> int:
     config = resolve_run_config(args)
     run_args = argparse.Namespace(**vars(args), env="sim", agent=DEMO_AGENT, rooms=None,
-                                  houses=None, assets=None, house_index=0, episodes=None,
+                                  houses=None, assets=None, house_index=None, episodes=None,
                                   episode_id=None, goals=None, vlm="oracle", vlm_url=None,
                                   vlm_model=None, vlm_timeout=None, detector="gt",
                                   segmenter="depth")
