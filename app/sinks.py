@@ -20,6 +20,8 @@ from pathlib import Path
 
 import rerun as rr
 
+from app.commands.common import require_writable_file
+
 APPLICATION_ID = "effinav"
 """One application id for every recording, so one blueprint serves all of them."""
 
@@ -197,14 +199,7 @@ def require_free_port(address: str, port: int, flag: str) -> None:
 def file_sink(out: Path) -> rr.FileSink:
     """A file sink at ``out``, its folder made if missing; a folder, or a path that cannot be
     written, is a ValueError naming it before any step runs."""
-    if out.is_dir():
-        raise ValueError(f"--out {out} is a folder; give a file name such as {out / 'run.rrd'}")
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        with out.open("ab"):  # can it be written? (Rerun's FileSink then replaces it)
-            pass
-    except OSError as exc:
-        raise ValueError(f"cannot write the recording to {out} ({exc})") from None
+    require_writable_file(out)
     return rr.FileSink(str(out))
 
 

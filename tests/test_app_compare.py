@@ -83,7 +83,7 @@ def test_an_out_that_cannot_be_written_is_named(runs, tmp_path, capsys):
     blocker = tmp_path / "a-file"
     blocker.write_text("")
     assert main(["compare", str(runs[0]), str(runs[1]), "--out", str(blocker / "ab.rrd")]) == 2
-    assert "cannot write the recording to" in capsys.readouterr().err
+    assert "cannot write there" in capsys.readouterr().err
     assert main(["compare", str(runs[0]), str(runs[1]), "--out", str(tmp_path)]) == 2
     assert "is a folder" in capsys.readouterr().err
 

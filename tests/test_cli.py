@@ -149,6 +149,8 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
     (["episodes", "make", "--generated", "1", "--min-distance", "40", "--out", "x.json.gz"],
      "--min-distance 40 is above --max-distance 30: no episode could be drawn"),
     (["episodes", "merge", "only.json.gz", "--out", "m.json.gz"], "needs two or more files"),
+    (["episodes", "make", "--generated", "1", "--out", "/proc/x.json.gz"],  # before the draw
+     "--out /proc/x.json.gz: cannot write there"),
     (["run", "--seed", "-1"], "argument --seed: must be at least 0, got -1"),
     (["run", "--set", "sim.turn_deg=15", "--max-steps", "2"],  # the agent would plan 30
      "'sim.turn_deg' = 15 does not match 'agent.turn_deg' = 30"),
@@ -211,8 +213,8 @@ def test_episodes_merge_pools_two_files_under_new_ids(tmp_path):
 def test_an_out_path_that_cannot_be_written_is_named_before_the_run(tmp_path):
     blocker = tmp_path / "a-file"
     blocker.write_text("")
-    for out, words in ((blocker / "x.rrd", "cannot write the recording to"),
-                       (tmp_path, "is a folder; give a file name")):
+    for out, words in ((blocker / "x.rrd", "cannot write there"),
+                       (tmp_path, "is a folder; give the name of a file in it")):
         result = effinav("run", "--max-steps", "2", "--out", str(out))
         assert result.returncode == 2 and words in result.stderr, result.stderr
         assert "Traceback" not in result.stderr and "steps" not in result.stdout

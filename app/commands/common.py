@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import tempfile
+from pathlib import Path
 
 
 def int_at_least(minimum: int):
@@ -44,6 +46,20 @@ def _number(text: str) -> float:
         return float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+
+
+def require_writable_file(path: Path, flag: str = "--out") -> None:
+    """A ValueError naming ``flag`` when ``path`` is a folder or its folder cannot take a
+    file; the folder is made if missing. Called before the work that fills the file (an
+    episode draw of minutes), which used to end in a bare "[Errno 2]". Leaves no file."""
+    if path.is_dir():
+        raise ValueError(f"{flag} {path} is a folder; give the name of a file in it")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=path.parent, prefix=".effinav-write-test-"):
+            pass
+    except OSError as exc:
+        raise ValueError(f"{flag} {path}: cannot write there ({exc.strerror or exc})") from None
 
 
 def add_parser(sub, name: str, help_text: str, example: str) -> argparse.ArgumentParser:

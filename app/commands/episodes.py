@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from app.commands.common import add_parser, float_at_least, int_at_least
+from app.commands.common import add_parser, float_at_least, int_at_least, require_writable_file
 
 
 def register(sub) -> None:
@@ -72,6 +72,7 @@ def make_main(args) -> int:
     if args.min_distance > args.max_distance:
         raise ValueError(f"--min-distance {args.min_distance:g} is above --max-distance "
                          f"{args.max_distance:g}: no episode could be drawn")
+    require_writable_file(Path(args.out))  # before a draw that may take minutes
     if args.houses:
         from effinav.episodes.maker import make_episodes_for_procthor
 
@@ -106,6 +107,7 @@ def merge_main(args) -> int:
         raise ValueError(f"episodes merge needs two or more files, got {len(args.paths)}")
     if any(Path(p).resolve() == out.resolve() for p in args.paths):
         raise ValueError(f"--out {out} is one of the files to merge; write to a new file")
+    require_writable_file(out)
     episodes = merge_episodes([read_episodes(Path(p)) for p in args.paths])
     write_episodes(out, episodes)
     print(f"wrote {len(episodes)} episodes from {len(args.paths)} files to {out}")
