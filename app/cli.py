@@ -14,9 +14,11 @@ import sys
 
 from effinav.config import ConfigError
 from effinav.episodes.scenes import SceneUnavailableError
+from effinav.optional import DeviceUnavailableError, MissingExtraError
 from effinav.vlm.prompts import PromptError
 
-USER_ERRORS = (ConfigError, FileNotFoundError, ValueError, SceneUnavailableError, PromptError)
+USER_ERRORS = (ConfigError, FileNotFoundError, ValueError, SceneUnavailableError, PromptError,
+               MissingExtraError, DeviceUnavailableError)
 """Errors that mean "fix your input", printed as one line instead of a traceback."""
 
 COMMANDS = ["demo", "run", "episodes", "bench", "config", "inspect", "compare", "replay", "eval",

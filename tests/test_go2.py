@@ -261,3 +261,22 @@ def test_live_with_motion_turns_the_fake_robot_and_stops_at_the_end(fake_go2):
     turn_rates = [json.loads(r["parameter"])["z"] for r in requests if r["api_id"] == 1008]
     assert max(turn_rates) == pytest.approx(0.4)  # capped by the setting, not the default
     assert requests[-1]["api_id"] == 1003  # the run ended with a StopMove
+
+
+class _SilentBase(SimBase):
+    """A Go2 that never publishes odometry (wrong interface or DDS domain)."""
+
+    def odometry(self):
+        return None
+
+
+def test_no_odometry_at_connect_is_a_device_error_the_cli_prints_as_one_line():
+    from app.cli import USER_ERRORS
+    from effinav.optional import DeviceUnavailableError
+
+    clock = SimClock()
+    base = _SilentBase(clock)
+    robot = Go2Robot(base, Go2ControlConfig(), clock=clock, sleep=base.advance)
+    with pytest.raises(DeviceUnavailableError, match="no Go2 odometry .* within 5 s"):
+        robot.connect()
+    assert not robot.connected and issubclass(DeviceUnavailableError, USER_ERRORS)

@@ -174,3 +174,23 @@ def test_run_kinect_playback_refuses_the_oracle_for_decisions(recording, tmp_pat
                      "--agent", "effinav", "--vlm", "oracle", "--no-save", "--json")
     assert result.returncode == 2
     assert "ground truth" in result.stderr and "--vlm openai" in result.stderr
+
+
+def test_live_without_the_kinect_venv_is_one_line(monkeypatch, tmp_path):
+    monkeypatch.setenv(kinect_bridge.KINECT_PYTHON_ENV, str(tmp_path / "no-python"))
+    if kinect_bridge.pyk4a_in_process():
+        pytest.skip("pyk4a imports here: the Kinect venv is not needed")
+    result = effinav("live", "--robot", "none", "--agent", "frontier", "--no-save")
+    assert result.returncode == 2, result.stderr
+    assert "setup-kinect-venv.sh" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_live_with_no_kinect_plugged_in_is_one_line(recording):
+    """The real SDK, asked for device 0 on a machine without one (the CI machine): pyk4a
+    raised a K4AException with no message, which came out as a bare traceback."""
+    result = effinav("live", "--robot", "none", "--agent", "frontier", "--max-steps", "1",
+                     "--no-save")
+    assert "Traceback" not in result.stderr
+    if result.returncode != 0:  # 0 only where an Azure Kinect is plugged in
+        assert result.returncode == 2, result.stderr
+        assert "no Azure Kinect could be opened (device 0)" in result.stderr

@@ -28,6 +28,7 @@ import cv2
 import numpy as np
 
 from effinav.mapping.projection import observation_camera_to_world, pixel_points_world
+from effinav.optional import MissingExtraError
 from effinav.types import Observation
 
 Box = tuple[float, float, float, float]
@@ -175,7 +176,7 @@ def _import_mobile_sam():
             warnings.simplefilter("ignore", (FutureWarning, UserWarning))
             import mobile_sam
     except ImportError as exc:
-        raise ImportError(
+        raise MissingExtraError(
             f"the MobileSAM segmenter needs the 'mobilesam' extra ({exc.name} is missing): "
             "pip install 'effinav[mobilesam]' (or use --segmenter depth, which needs no weights)"
         ) from exc

@@ -17,6 +17,7 @@ import threading
 import time
 from collections.abc import Callable
 
+from effinav.optional import DeviceUnavailableError, MissingExtraError
 from effinav.robots.go2_control import (
     ActionController,
     Go2ControlConfig,
@@ -75,7 +76,7 @@ class DdsTransport(Go2Transport):
             from unitree_sdk2py.go2.sport.sport_client import SportClient
             from unitree_sdk2py.idl.unitree_go.msg.dds_ import SportModeState_
         except ImportError as exc:
-            raise ImportError(f"{MISSING_EXTRA} ({exc})") from exc
+            raise MissingExtraError(f"{MISSING_EXTRA} ({exc})") from exc
         ChannelFactoryInitialize(self.domain_id, self.network_interface)
         subscriber = ChannelSubscriber(SPORT_STATE_TOPIC, SportModeState_)
         subscriber.Init(self._on_state, 10)
@@ -143,9 +144,9 @@ class Go2Robot:
         while (sample := self.transport.odometry()) is None:
             if self._clock() > deadline:
                 self.disconnect()
-                raise TimeoutError(f"no Go2 odometry ({SPORT_STATE_TOPIC}) within "
-                                   f"{timeout_s:.0f} s: check the network interface, the DDS "
-                                   "domain and that the robot is in sport mode")
+                raise DeviceUnavailableError(
+                    f"no Go2 odometry ({SPORT_STATE_TOPIC}) within {timeout_s:.0f} s: check "
+                    "the network interface, the DDS domain and that the robot is in sport mode")
             self._sleep(0.02)
         self.origin = sample
 

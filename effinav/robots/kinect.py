@@ -29,6 +29,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from effinav.optional import DeviceUnavailableError, MissingExtraError
 from effinav.types import CameraIntrinsics
 
 MISSING_EXTRA = (
@@ -42,7 +43,7 @@ def import_pyk4a():
     try:
         import pyk4a
     except ImportError as exc:  # also raised when pyk4a is present but numpy is 2.x
-        raise ImportError(f"{MISSING_EXTRA} ({exc})") from exc
+        raise MissingExtraError(f"{MISSING_EXTRA} ({exc})") from exc
     return pyk4a
 
 
@@ -356,7 +357,14 @@ class KinectDevice(_KinectSource):
             depth_mode=pyk4a.DepthMode.NFOV_UNBINNED, camera_fps=fps,
             synchronized_images_only=True,
         ), device_id=self.config.device_id)
-        device.start()
+        try:
+            device.start()
+        except pyk4a.K4AException as exc:  # pyk4a's says nothing: an empty message
+            detail = f": {exc}" if str(exc) else ""
+            raise DeviceUnavailableError(
+                f"no Azure Kinect could be opened (device {self.config.device_id}): is it on "
+                "USB 3 with its power supply, and not held by another program (k4aviewer, "
+                f"another run)? ({type(exc).__name__}{detail})") from None
         self._device = device
         depth_size, colour_size = _sizes(pyk4a.DepthMode.NFOV_UNBINNED,
                                          pyk4a.ColorResolution.RES_720P)

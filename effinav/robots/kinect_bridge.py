@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from effinav.optional import DeviceUnavailableError, MissingExtraError
 from effinav.robots.kinect import MISSING_EXTRA, KinectConfig, KinectFrame
 from effinav.types import CameraIntrinsics
 
@@ -79,7 +80,7 @@ class KinectBridge:
 
     def open(self) -> None:
         if self.python is None:
-            raise ImportError(f"{MISSING_EXTRA}; or point ${KINECT_PYTHON_ENV} at a Python "
+            raise MissingExtraError(f"{MISSING_EXTRA}; or point ${KINECT_PYTHON_ENV} at a Python "
                               "that has pyk4a")
         command = [str(self.python), "-m", "effinav.robots.kinect_worker",
                    "--config", json.dumps(asdict(self.config))]
@@ -178,5 +179,6 @@ class KinectBridge:
 def _worker_error(header: dict) -> Exception:
     """The worker's error as the same exception type where it is a user error."""
     kinds = {"FileNotFoundError": FileNotFoundError, "ValueError": ValueError,
-             "ImportError": ImportError}
+             "ImportError": ImportError, "MissingExtraError": MissingExtraError,
+             "DeviceUnavailableError": DeviceUnavailableError}
     return kinds.get(header.get("type"), RuntimeError)(header.get("message", "Kinect error"))

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from effinav.optional import MissingExtraError
 from effinav.vlm.base import VLM, VLMError
 
 
@@ -21,7 +22,7 @@ def _import_qwen_deps():
         import torch
         import transformers
     except ImportError as exc:
-        raise ImportError(
+        raise MissingExtraError(
             f"the transformers VLM backend needs the 'qwen' extra ({exc.name} is missing): "
             "pip install 'effinav[qwen]'"
         ) from exc
