@@ -80,8 +80,8 @@ class KinectBridge:
 
     def open(self) -> None:
         if self.python is None:
-            raise MissingExtraError(f"{MISSING_EXTRA}; or point ${KINECT_PYTHON_ENV} at a Python "
-                              "that has pyk4a")
+            raise MissingExtraError(f"{MISSING_EXTRA}; or point ${KINECT_PYTHON_ENV} at a "
+                                    "Python that has pyk4a")
         command = [str(self.python), "-m", "effinav.robots.kinect_worker",
                    "--config", json.dumps(asdict(self.config))]
         if self.recording is not None:
