@@ -166,6 +166,9 @@ def chosen_env(args: argparse.Namespace) -> str:
     if env == "sim" and houses and not episodes:
         raise ValueError("--houses loads a ProcTHOR house, which --env sim does not: use "
                          "--env procthor (or leave --env out)")
+    if getattr(args, "recording", None) and env != "kinect-playback":
+        raise ValueError("--recording plays a Kinect clip, which --env "
+                         f"{env} does not: use --env kinect-playback (or leave --env out)")
     if getattr(args, "house_index", None) is not None and env != "procthor":
         raise ValueError("--house-index picks a house of --houses: it needs --env procthor "
                          "(a stored episode names its own house)")

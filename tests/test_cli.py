@@ -169,6 +169,8 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
      "--out readme.md: cannot make that folder (file exists)"),
     (["run", "--env", "sim", "--houses", "h.jsonl.gz", "--max-steps", "2"],
      "--houses loads a procthor house, which --env sim does not"),
+    (["run", "--env", "sim", "--recording", "clip.mkv", "--max-steps", "2"],
+     "--recording plays a kinect clip, which --env sim does not"),
     (["run", "--house-index", "3", "--max-steps", "2"],
      "--house-index picks a house of --houses: it needs --env procthor"),
     (["run", "--vlm", "openai", "--max-steps", "2"],  # the frontier agent asks no VLM
