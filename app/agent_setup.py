@@ -59,13 +59,13 @@ def build_agent(args: argparse.Namespace, config: RunConfig, room_lookup=None,
 def build_detector(args: argparse.Namespace, config: RunConfig, has_ground_truth: bool):
     """The goal detector: ground truth where a simulator gives it (and --detector auto), else
     Qwen2.5-VL grounding through the VLM backend, with the chosen segmenter for masks."""
-    choice = getattr(args, "detector", "auto")
-    if choice == "gt" and not has_ground_truth:
+    kind = detector_kind(args, has_ground_truth)
+    if kind == "gt" and not has_ground_truth:
         raise ValueError("--detector gt reads simulator ground truth, which real frames do not "
                          "have; use --detector vlm with a real --vlm, or --detector none")
-    if choice == "gt" or (choice == "auto" and has_ground_truth):
+    if kind == "gt":
         return GroundTruthDetector(config.gt_detector)
-    if choice == "none" or (choice == "auto" and _is_oracle(args)):
+    if kind == "none":
         # Real frames and only the offline oracle: nothing can ground the goal, so the agent
         # maps and explores and never claims a find (the summary says detector: none).
         from effinav.perception.no_detector import NoDetector
@@ -81,6 +81,14 @@ def build_detector(args: argparse.Namespace, config: RunConfig, has_ground_truth
     return VLMDetector(vlm, segmenter=make_segmenter(getattr(args, "segmenter", "depth")))
 
 
+def detector_kind(args: argparse.Namespace, has_ground_truth: bool) -> str:
+    """``gt``, ``none`` or ``vlm``: what ``--detector`` asks for, ``auto`` resolved."""
+    choice = getattr(args, "detector", "auto")
+    if choice != "auto":
+        return choice
+    return "gt" if has_ground_truth else "none" if _is_oracle(args) else "vlm"
+
+
 def check_vlm_args(args: argparse.Namespace, has_ground_truth: bool = True) -> None:
     """Before anything runs: a ValueError when ``--vlm`` names a backend this run never asks
     (``--agent frontier --vlm openai`` measured the frontier agent and said nothing), or when
@@ -93,26 +101,23 @@ def check_vlm_args(args: argparse.Namespace, has_ground_truth: bool = True) -> N
                              "no VLM decisions and --detector does not ground with it; use "
                              "--agent effinav, or --detector vlm")
         return
+    if vlm_spec(args).partition(":")[0].strip().lower() != "openai":
+        return  # building another backend to ask would load a local model twice
     from effinav.vlm.base import VLMError
 
     vlm = build_vlm(args)
-    check = getattr(vlm, "check_server", None)
-    if check is not None:
-        try:
-            check()
-        except VLMError as exc:
-            raise ValueError(str(exc)) from None
-        if getattr(args, "vlm_model", None) is None and getattr(vlm, "model", None):
-            args.vlm_model = vlm.model  # the served one: run.json says which model answered
+    try:
+        vlm.check_server()
+    except VLMError as exc:
+        raise ValueError(str(exc)) from None
+    if getattr(args, "vlm_model", None) is None:
+        args.vlm_model = vlm.model  # the served one: run.json says which model answered
 
 
 def _asks_vlm(args: argparse.Namespace, has_ground_truth: bool) -> bool:
     """Whether this run's agent or detector asks the ``--vlm`` backend (see build_detector)."""
-    if getattr(args, "agent", "frontier") == "effinav":
-        return True
-    detector = getattr(args, "detector", "auto")
-    return detector == "vlm" or (detector == "auto" and not has_ground_truth
-                                 and not _is_oracle(args))
+    return (getattr(args, "agent", "frontier") == "effinav"
+            or detector_kind(args, has_ground_truth) == "vlm")
 
 
 def vlm_spec(args: argparse.Namespace) -> str:
