@@ -96,7 +96,7 @@ def build_episode(args: argparse.Namespace, config: RunConfig) -> EpisodeSetup:
         return stored_episode_setup(_stored_episode(args), args.houses, args.assets, config)
     goals = _goals(args)
     goal = goals[0]
-    house, scene_id = _house_for(args, goals)
+    house, scene_id = _house_for(args, goals, env)
     made = make_episodes([(scene_id, house)], per_house=1, seed=args.seed,
                          categories=[goal], success_distance=config.episode.success_distance,
                          resolution=config.sim.nav_resolution,
@@ -175,8 +175,8 @@ def chosen_env(args: argparse.Namespace) -> str:
     return env
 
 
-def _house_for(args: argparse.Namespace, goals: list[str]) -> tuple[House, str]:
-    if chosen_env(args) == "procthor":
+def _house_for(args: argparse.Namespace, goals: list[str], env: str) -> tuple[House, str]:
+    if env == "procthor":
         if not args.houses or not args.assets:
             raise ValueError("--env procthor needs --houses FILE and --assets FILE")
         from effinav.sim.procthor import load_procthor_house

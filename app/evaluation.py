@@ -17,6 +17,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from app.commands.common import make_folder
 from app.eval_worker import EvalOptions
 from effinav.config import to_dict
 from effinav.episodes.model import ObjectNavEpisode
@@ -73,10 +74,7 @@ def _check_unique(episodes: list[ObjectNavEpisode], source: str) -> None:
 def evaluate(run: EvalRun) -> dict:
     """Run every episode not yet in results.jsonl, then write the summary, report, plots."""
     _check_unique(run.episodes, run.episodes_file)
-    try:
-        run.out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:  # a file of that name (the episode file, say), or nowhere to write
-        raise ValueError(f"--out {run.out}: cannot make that folder ({exc.strerror})") from None
+    make_folder(run.out, "--out")  # not the episode file, say
     info = describe_run(run)
     done = _prepare(run, info)
     keys = {result_key(line) for line in done}

@@ -62,6 +62,15 @@ def require_writable_file(path: Path, flag: str = "--out") -> None:
         raise ValueError(f"{flag} {path}: cannot write there ({exc.strerror or exc})") from None
 
 
+def make_folder(path: Path, flag: str) -> None:
+    """``path`` made as a folder, or a ValueError naming ``flag`` (a file of that name, or
+    nowhere to write) instead of an OSError traceback."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"{flag} {path}: cannot make that folder ({exc.strerror})") from None
+
+
 def add_parser(sub, name: str, help_text: str, example: str) -> argparse.ArgumentParser:
     """A subcommand parser whose --help ends with a runnable example."""
     return sub.add_parser(

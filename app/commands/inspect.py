@@ -14,7 +14,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from app.commands.common import add_parser
+from app.commands.common import add_parser, make_folder
 from app.recording_reader import (
     Recording,
     camera_rgb,
@@ -83,10 +83,7 @@ def _require_step(recording: Recording, step: int) -> None:
 def dump_step(recording: Recording, step: int, folder: Path) -> list[str]:
     """Write step ``step``'s VLM images and camera frame as PNG, and its exchanges as JSON."""
     _require_step(recording, step)
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:  # a file of that name, or nowhere to write
-        raise ValueError(f"--dump {folder}: cannot make that folder ({exc.strerror})") from None
+    make_folder(folder, "--dump")
     images = [(f"vlm_{name}", blob) for name, blob in vlm_images(recording, step)]
     rgb = camera_rgb(recording, step)
     if rgb is not None:
