@@ -225,11 +225,16 @@ def test_content_parts_are_joined(server):
     assert client(server).ask([], "q").text == "Area 2"
 
 
-def test_unreachable_server_is_retried_then_reported():
+def _closed_port() -> int:
+    """A port nothing listens on (bound, then let go)."""
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))
-        port = probe.getsockname()[1]
-    vlm = OpenAICompatibleVLM(f"http://127.0.0.1:{port}/v1", model="m", max_retries=1, backoff_s=0)
+        return probe.getsockname()[1]
+
+
+def test_unreachable_server_is_retried_then_reported():
+    vlm = OpenAICompatibleVLM(f"http://127.0.0.1:{_closed_port()}/v1", model="m", max_retries=1,
+                              backoff_s=0)
     answer = vlm.ask([], "q")
     assert not answer.ok and answer.retries == 1 and "cannot reach" in answer.error
 
@@ -270,12 +275,6 @@ def test_an_address_that_is_not_http_is_refused_at_once(url):
 def test_png_data_url_round_trips():
     image = rgb_image()
     np.testing.assert_array_equal(decode_data_url(image_data_url(image)), image)
-
-
-def _closed_port() -> int:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
 
 
 def test_the_server_check_says_when_nothing_answers():
