@@ -72,6 +72,15 @@ def test_depth_noise_does_not_pull_the_nearest_point_in():
     assert max(smoothed_bias) < 0.02
 
 
+def test_a_mask_split_between_two_depths_gives_no_points():
+    """Half the mask at 1 m, half at 3 m: the median depth, 2 m, is on neither surface, so no
+    pixel is kept and there is no goal region (not an error)."""
+    depth = wall_with_object()
+    depth[40:80, 50:80] = 1.0
+    depth[40:80, 80:110] = 3.0
+    assert goal_points(object_mask(), frame(depth)).shape == (0, 2)
+
+
 def test_local_median_ignores_pixels_without_depth():
     surface = np.full((5, 5), 3.0)
     surface[2, :] = np.nan  # lost pixels and pixels off the object

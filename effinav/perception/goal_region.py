@@ -38,6 +38,8 @@ def goal_points(
     d = depth[rows, cols].astype(np.float64)
     keep = np.abs(d - np.median(d)) <= depth_tolerance
     rows, cols, d = rows[keep], cols[keep], d[keep]
+    if rows.size == 0:  # two surfaces of equal size, the median between them
+        return np.empty((0, 2))
     top, left = rows.min(), cols.min()
     surface = np.full((rows.max() - top + 1, cols.max() - left + 1), np.nan)
     surface[rows - top, cols - left] = d
