@@ -101,7 +101,7 @@ def check_vlm_args(args: argparse.Namespace, has_ground_truth: bool = True) -> N
                              "no VLM decisions and --detector does not ground with it; use "
                              "--agent effinav, or --detector vlm")
         return
-    if vlm_spec(args).partition(":")[0].strip().lower() != "openai":
+    if _backend(args) != "openai":
         return  # building another backend to ask would load a local model twice
     from effinav.vlm.base import VLMError
 
@@ -125,9 +125,16 @@ def vlm_spec(args: argparse.Namespace) -> str:
     return getattr(args, "vlm", None) or "oracle"
 
 
+def _backend(args: argparse.Namespace) -> str:
+    """The backend ``--vlm`` names, spelt as the factory reads it."""
+    from effinav.vlm.factory import backend_name
+
+    return backend_name(vlm_spec(args))
+
+
 def _is_oracle(args: argparse.Namespace) -> bool:
     """Whether --vlm names the offline ground-truth stand-in (``oracle`` or ``oracle:RATE``)."""
-    return vlm_spec(args).split(":", 1)[0] == "oracle"
+    return _backend(args) == "oracle"
 
 
 def build_vlm(args: argparse.Namespace, room_lookup=None):

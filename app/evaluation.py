@@ -26,6 +26,7 @@ from effinav.eval.report import render_report
 from effinav.eval.results import RESULTS_FILE, ResultsWriter, load_results, result_key
 from effinav.eval.summary import summarize_run
 from effinav.settings import RunConfig
+from effinav.vlm.factory import backend_name
 
 RUN_FILE = "run.json"
 STAND_IN_VLMS = {"oracle": "offline ground-truth stand-in (reads the simulator), not a real VLM"}
@@ -51,7 +52,7 @@ def describe_run(run: EvalRun) -> dict:
     """run.json: what was run, including the resolved config; the oracle is labelled."""
     o = run.options
     vlm = o.vlm if o.agent == "effinav" else None
-    backend = vlm.partition(":")[0].strip().lower() if vlm else None
+    backend = backend_name(vlm) if vlm else None
     return {
         "agent": o.agent, "vlm": vlm, "vlm_stand_in": backend in STAND_IN_VLMS,
         "vlm_note": STAND_IN_VLMS.get(backend), "vlm_url": o.vlm_url if vlm else None,

@@ -33,12 +33,11 @@ def goal_points(
     if mask.shape != depth.shape:
         raise ValueError(f"goal mask shape {mask.shape} does not match depth {depth.shape}")
     rows, cols = np.nonzero(mask & np.isfinite(depth) & (depth > 0))
-    if rows.size == 0:
-        return np.empty((0, 2))
     d = depth[rows, cols].astype(np.float64)
-    keep = np.abs(d - np.median(d)) <= depth_tolerance
-    rows, cols, d = rows[keep], cols[keep], d[keep]
-    if rows.size == 0:  # two surfaces of equal size, the median between them
+    if d.size:
+        keep = np.abs(d - np.median(d)) <= depth_tolerance
+        rows, cols, d = rows[keep], cols[keep], d[keep]
+    if rows.size == 0:  # no valid depth, or two equal surfaces with the median between them
         return np.empty((0, 2))
     top, left = rows.min(), cols.min()
     surface = np.full((rows.max() - top + 1, cols.max() - left + 1), np.nan)

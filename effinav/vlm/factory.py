@@ -20,6 +20,12 @@ Builder = Callable[..., VLM]
 _BACKENDS: dict[str, Builder] = {}
 
 
+def backend_name(spec: str) -> str:
+    """The backend a ``--vlm`` spec names, read as :func:`make_vlm` reads it: the text before
+    the colon, any case, spaces trimmed (``"Oracle:0.2"`` -> ``"oracle"``)."""
+    return spec.partition(":")[0].strip().lower()
+
+
 def register_backend(name: str, builder: Builder, replace: bool = False) -> None:
     """Make ``--vlm name`` build a VLM with ``builder``; a second registration needs replace."""
     key = name.lower()
@@ -47,7 +53,7 @@ def make_vlm(
     ``model``); ``timeout`` None keeps the backend's default; ``kw`` goes to the builder.
     """
     name, _, arg = spec.partition(":")
-    builder = _BACKENDS.get(name.strip().lower())
+    builder = _BACKENDS.get(backend_name(spec))
     if builder is None:
         raise ValueError(
             f"unknown VLM backend {name!r} in --vlm {spec!r}; available: "
