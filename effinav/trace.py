@@ -25,6 +25,7 @@ EVENT_KINDS = (
     "no_path",
     "collision",
     "stuck_recovery",
+    "bumps_forgotten",
     "memory_hit",
     "stop_relaxed",
     "stop_short",

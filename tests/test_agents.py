@@ -21,7 +21,7 @@ from effinav.trace import StepTrace
 from effinav.types import Action, Pose
 from effinav.vlm.oracle import OracleVLM, house_room_lookup
 from effinav.vlm.replay import ReplayVLM
-from tests.sim_fixtures import box_room
+from tests.sim_fixtures import box_room, two_room_house
 
 
 def generated_episode(seed: int, goal: str = "bed"):
@@ -234,6 +234,48 @@ def pillow_across_a_bed():
     drive."""
     return pillow_on_a_bed((5.25, 5.0), Box((3.625, 2.5, 0.25), (1.25, 3.4, 0.5)), (3.75, 2.5),
                            Pose(1.0, 2.5, 0.0))
+
+
+def bed_behind_a_marked_doorway(forget_bumps: int):
+    """The two-room house with a bed in the kitchen, hidden from the bedroom start by the
+    wall beside the doorway, and an agent whose map, after its first step, holds collision
+    marks across the whole doorway, heavy enough that no view clears them (as a bump in the
+    camera's blind zone is never seen through): the only way on is closed by marks alone."""
+    house = two_room_house()
+    house.objects.append(HouseObject(1, "bed", Box((7.2, 0.5, 0.3), (1.0, 0.8, 0.6)), 1))
+    episode = make_episodes([("two_rooms", house)], 1, 0, categories=["bed"],
+                            geodesic_band=(0.0, 30.0))[0]
+    episode.start_pose = Pose(1.0, 0.7, 0.0)
+    agent = FrontierAgent(GroundTruthDetector())
+    agent.config.forget_bumps = forget_bumps
+    across = np.stack(np.meshgrid(np.arange(3.85, 4.16, 0.025),
+                                  np.arange(1.4, 2.61, 0.025)), -1).reshape(-1, 2)
+    original = agent.act
+
+    def act(observation):
+        first = agent.map is None
+        action, trace = original(observation)
+        if first:
+            agent.map.mark_obstacles_xy(np.repeat(across, 200, axis=0))
+        return action, trace
+
+    agent.act = act
+    return house, episode, agent
+
+
+def test_collision_marks_that_close_the_way_on_are_forgotten_before_giving_up():
+    house, episode, agent = bed_behind_a_marked_doorway(forget_bumps=0)
+    traces = []
+    outcome = run(agent, house, episode, max_steps=300, traces=traces)
+    assert outcome.success is False and outcome.stop_reason == "agent_stop"
+    assert "explored all reachable space" in traces[-1].reason
+
+    house, episode, agent = bed_behind_a_marked_doorway(forget_bumps=2)
+    traces = []
+    outcome = run(agent, house, episode, max_steps=300, traces=traces)
+    assert outcome.success is True
+    forgotten = [e for t in traces for e in t.events if e.kind == "bumps_forgotten"]
+    assert len(forgotten) == 1 and "(1 of 2)" in forgotten[0].message
 
 
 def test_a_goal_seen_across_furniture_is_stopped_at_from_the_near_side():

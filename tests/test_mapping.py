@@ -177,6 +177,20 @@ def test_marked_collision_points_become_obstacles():
     assert topdown.obstacle[topdown.spec.to_cell(30.0, 0.0)], "the grid grew to hold it"
 
 
+def test_forgetting_marks_keeps_what_the_camera_saw():
+    topdown = TopDownMap()
+    topdown.update(observe(Pose(0.0, 0.0, 0.0), [WALL]))
+    wall = topdown.spec.to_cell(3.025, 0.0)
+    assert topdown.obstacle[wall]
+    hits_before = topdown.hits.copy()
+    topdown.mark_obstacles_xy(np.array([[1.0, 0.0], [3.025, 0.0], [1.0, 0.0]]))
+    assert topdown.obstacle[topdown.spec.to_cell(1.0, 0.0)]
+    assert topdown.forget_marks() == 2, "two cells held marks"
+    assert np.array_equal(topdown.hits, hits_before)
+    assert topdown.free[topdown.spec.to_cell(1.0, 0.0)] and topdown.obstacle[wall]
+    assert topdown.forget_marks() == 0, "nothing is left to forget"
+
+
 def test_pitch_and_yaw_place_points_consistently():
     """The same wall seen with the camera pitched down and turned lands in the same column."""
     for yaw in (0.3, -0.3):

@@ -99,6 +99,12 @@ class AgentConfig:
     place meanwhile: one more look all round before concluding that all reachable space is
     explored. A count of turns (12 x 30 degrees); fewer than make a full circle of
     ``turn_deg`` are refused."""
+    forget_bumps: int = 2
+    """Times per subtask the agent may forget the obstacles its collisions marked when,
+    after the last look round, nothing is left reachable, and explore on rather than stop
+    (event ``bumps_forgotten``). A bump marks an arc in front of the body, where the camera
+    may never have looked (closer than a Kinect's 0.5 m minimum depth, say); marked across a
+    doorway, that arc can seal the way on. 0: stop as before."""
     memory_every: int = 5
     """Look for the episode's other goal categories every this many steps (object memory)."""
     memory_merge_distance: float = 1.0
@@ -114,6 +120,7 @@ class AgentConfig:
         "redetect_every": AT_LEAST_ONE, "redecide_every": AT_LEAST_ONE,
         "replan_every": AT_LEAST_ONE, "squeeze_steps": AT_LEAST_ONE,
         "look_around_spacing": NON_NEGATIVE, "frontier_min_size": AT_LEAST_ONE,
+        "forget_bumps": NON_NEGATIVE,
         "frontier_reach": POSITIVE, "max_idle_decisions": AT_LEAST_ONE,
         "memory_every": AT_LEAST_ONE, "memory_merge_distance": NON_NEGATIVE,
     }
@@ -197,6 +204,7 @@ class ExploringAgent(Agent):
         self._steps_on_target = 0
         self._idle = 0
         self._squeeze_steps = 0
+        self._bumps_forgotten = 0
         self._last_detect = -10**9
         self._stop_reach = cfg.reach_distance
         """How far from the goal the approach stops, worked out again every step
@@ -407,12 +415,28 @@ class ExploringAgent(Agent):
             self._squeeze_steps = self.config.squeeze_steps
             trace.event("no_path", "nothing reachable with the clearance margin; planning "
                         f"with the bare body radius for {self.config.squeeze_steps} steps")
+        elif self._idle >= self.config.max_idle_decisions and self._forget_bumps(trace):
+            self._idle = 0
         elif self._idle >= self.config.max_idle_decisions:
             trace.mode = "stop"
             trace.reason = "no reachable frontier or region left: explored all reachable space"
             return Action.STOP
         trace.mode, trace.reason = "explore", "nothing reachable to explore: turning to look"
         return Action.TURN_LEFT
+
+    def _forget_bumps(self, trace: StepTrace) -> bool:
+        """Forget the collision marks (``forget_bumps``), if any are left to forget; True if
+        the map changed, so that the next step plans on it afresh."""
+        if self._bumps_forgotten >= self.config.forget_bumps:
+            return False
+        cells = self.map.forget_marks()
+        if not cells:
+            return False
+        self._bumps_forgotten += 1
+        trace.event("bumps_forgotten", f"nothing reachable: forgetting the {cells} cells "
+                    "collisions marked, which may close the way on "
+                    f"({self._bumps_forgotten} of {self.config.forget_bumps})", "WARN")
+        return True
 
     def choose_exploration(self, observation: Observation, free: np.ndarray,
                            trace: StepTrace) -> ExplorationTarget | None:

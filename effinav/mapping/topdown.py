@@ -32,6 +32,13 @@ Obstacles seen once, later seen free
     actually observed -- beyond the nearest point seen in that direction -- makes a miss real
     evidence, and the ratio lets repeated views outvote a single bad frame either way.
     Invalid depth (0, NaN, inf, beyond ``max_range``) is no evidence at all.
+
+Marked obstacles
+    A collision marks cells the camera may never have seen (:meth:`mark_obstacles_xy`): the
+    weakest evidence the map holds, a guess at where the body was stopped. Those hits are also
+    counted apart, so that :meth:`forget_marks` can take them back when they are all that
+    closes the way on (a bump at a door jamb the camera was too close to see, marked across
+    the doorway).
 """
 
 from __future__ import annotations
@@ -161,7 +168,8 @@ class TopDownMap:
     def mark_obstacles_xy(self, xy: np.ndarray) -> None:
         """Add one hit to the cell under each world point (N x 2), e.g. where the body
         collided with something the camera could not see. Like any hit it is outvoted once
-        the camera sees through the cell often enough (a bump against nothing heals)."""
+        the camera sees through the cell often enough (a bump against nothing heals), and
+        :meth:`forget_marks` takes it back."""
         xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
         if xy.size == 0:
             return
@@ -171,7 +179,18 @@ class TopDownMap:
                             int(cols.max()) + 1)
         rows, cols = self.spec.to_cell(xy[:, 0], xy[:, 1])
         np.add.at(self._hits, (rows, cols), 1)
+        np.add.at(self._marks, (rows, cols), 1)
         self._version += 1
+
+    def forget_marks(self) -> int:
+        """Take back every hit :meth:`mark_obstacles_xy` added (hits from depth stay); returns
+        the number of cells that held marks."""
+        marked = int(np.count_nonzero(self._marks))
+        if marked:
+            self._hits -= self._marks
+            self._marks[:] = 0
+            self._version += 1
+        return marked
 
     # ----------------------------------------------------------------------- storage
     def _allocate_around(self, x: float, y: float) -> None:
@@ -179,6 +198,7 @@ class TopDownMap:
         n = max(int(math.ceil(self.config.initial_size / res)), 1)
         self._origin = (int(math.floor(y / res)) - n // 2, int(math.floor(x / res)) - n // 2)
         self._hits = np.zeros((n, n), dtype=np.int32)
+        self._marks = np.zeros((n, n), dtype=np.int32)
         self._misses = np.zeros((n, n), dtype=np.int32)
         self._seen_free = np.zeros((n, n), dtype=bool)
         self._explored = np.zeros((n, n), dtype=bool)
@@ -195,7 +215,7 @@ class TopDownMap:
         right = c1 + margin if c1 > cols else cols
         shape = (bottom - top, right - left)
         inner = (slice(-top, -top + rows), slice(-left, -left + cols))
-        for name in ("_hits", "_misses", "_seen_free", "_explored"):
+        for name in ("_hits", "_marks", "_misses", "_seen_free", "_explored"):
             old = getattr(self, name)
             grown = np.zeros(shape, dtype=old.dtype)
             grown[inner] = old
