@@ -58,6 +58,12 @@ class MapLayers:
     """bool, cells seen free."""
     explored: np.ndarray
     """bool, cells the camera has swept within range."""
+    marked: np.ndarray | None = None
+    """bool, cells holding obstacle hits a collision marked: the weakest evidence in the map,
+    and often why a doorway the camera saw open is closed (None: not kept)."""
+    plannable: np.ndarray | None = None
+    """bool, cells the planner may route the robot's centre through this step, i.e. off the
+    obstacles inflated by the body radius and clearance (None: not kept)."""
 
 
 @dataclass

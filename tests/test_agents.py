@@ -10,6 +10,7 @@ import json
 
 import numpy as np
 
+from app.logger import MAP_CLASSES, map_classes
 from app.runner import run_episode
 from effinav.agents.effinav_agent import EffiNavAgent
 from effinav.agents.frontier import FrontierAgent
@@ -276,6 +277,24 @@ def test_collision_marks_that_close_the_way_on_are_forgotten_before_giving_up():
     assert outcome.success is True
     forgotten = [e for t in traces for e in t.events if e.kind == "bumps_forgotten"]
     assert len(forgotten) == 1 and "(1 of 2)" in forgotten[0].message
+
+
+def test_the_logged_map_shows_collision_marks_and_the_planners_margin():
+    """What the debugger's map/occupancy shows of the step's map: the marked doorway in the
+    class of its own, and floor seen free beside the dividing wall but too close to it for
+    the body's centre."""
+    house, episode, agent = bed_behind_a_marked_doorway(forget_bumps=0)
+    traces = []
+    run(agent, house, episode, max_steps=13, traces=traces)
+    layers = traces[-1].map
+    classes = map_classes(layers)[::-1]  # back to [row, col]
+    names = {k: name for k, name, _colour in MAP_CLASSES}
+    assert names[classes[layers.spec.to_cell(4.0, 2.0)]] == "obstacle marked by a collision"
+    beside_wall = layers.spec.to_cell(3.82, 0.6)
+    assert layers.free[beside_wall] and not layers.plannable[beside_wall]
+    assert names[classes[beside_wall]] == "free, too close to an obstacle for the body"
+    assert names[classes[layers.spec.to_cell(3.0, 0.6)]] == "free"
+    assert names[classes[layers.spec.to_cell(3.97, 0.5)]] == "obstacle"
 
 
 def test_a_goal_seen_across_furniture_is_stopped_at_from_the_near_side():

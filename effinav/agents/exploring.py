@@ -222,7 +222,7 @@ class ExploringAgent(Agent):
         squeezing = self._squeeze_steps > 0
         self._squeeze_steps = max(0, self._squeeze_steps - 1)
         clearance = 0.0 if squeezing else self.config.clearance
-        free = plannable(self.map, self.config.body_radius + clearance)
+        free = self._plannable = plannable(self.map, self.config.body_radius + clearance)
         trace.timings_ms["map"] = (time.perf_counter() - t0) * 1000.0
         if observation.collided:
             trace.event("collision", "the last move was blocked", "INFO")
@@ -538,7 +538,8 @@ class ExploringAgent(Agent):
     # -- trace ----------------------------------------------------------------------------
     def _fill_trace(self, trace: StepTrace) -> None:
         m = self.map
-        trace.map = MapLayers(m.spec, m.obstacle, m.free, m.explored)
+        trace.map = MapLayers(m.spec, m.obstacle, m.free, m.explored, marked=m.marks > 0,
+                              plannable=self._plannable)
         trace.frontiers = self.frontier_points()
         nav = self.approacher if self.approacher.has_target else self.explorer
         if nav.path is not None:

@@ -101,6 +101,11 @@ class TopDownMap:
         return _read_only(self._hits)
 
     @property
+    def marks(self) -> np.ndarray:
+        """int32 [row, col]: hits :meth:`mark_obstacles_xy` added and has not forgotten."""
+        return _read_only(self._marks)
+
+    @property
     def misses(self) -> np.ndarray:
         """int32 [row, col]: frames in which the camera saw through the cell."""
         return _read_only(self._misses)
