@@ -7,6 +7,7 @@ import dataclasses
 import math
 import re
 import typing
+from pathlib import Path
 
 import pytest
 
@@ -145,3 +146,22 @@ def test_the_agent_must_plan_with_the_bodys_turn_and_step(body, overrides, messa
     spin = [f"agent.{key}={math.ceil(360 / t)}" for t in turns  # still full circles
             for key in ("spin_turns", "max_idle_decisions")]
     require_matching_body(resolve(RunConfig(), None, overrides + agent_side + spin), body)
+
+
+SHIPPED = Path(__file__).resolve().parents[1] / "configs"
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in SHIPPED.glob("*.yaml")))
+def test_every_shipped_config_file_resolves(name):
+    """A file in configs/ whose key was renamed fails here, not in a user's run."""
+    resolve(RunConfig(), SHIPPED / name)
+
+
+def test_the_noise_file_is_the_readme_tables_flags():
+    readme = (SHIPPED.parent / "README.md").read_text(encoding="utf-8")
+    table = readme[readme.index("**With Kinect-like sensor noise.**"):]
+    flags = re.findall(r"--set\s+(sim\.[a-z_]+=[0-9.a-z]+)", table[:table.index("|")])
+    assert len(flags) == 4
+    from_flags = resolve(RunConfig(), overrides=flags)
+    from_file = resolve(RunConfig(), SHIPPED / "kinect-like-noise.yaml")
+    assert from_file == from_flags != RunConfig()
