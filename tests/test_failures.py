@@ -54,6 +54,16 @@ def test_constraint_map_when_the_agent_gave_up_with_nothing_left():
         CONSTRAINT_MAP
 
 
+def test_constraint_map_says_when_collision_marks_were_forgotten():
+    _, detail = classify_failure(evidence(stop_reason="agent_stop", final_mode="stop",
+                                          final_reason=GIVE_UP))
+    assert detail == "explored all reachable space without finding the bed"
+    _, detail = classify_failure(evidence(stop_reason="agent_stop", final_mode="stop",
+                                          final_reason=GIVE_UP, collision_events=4,
+                                          bumps_forgotten=2))
+    assert detail.endswith("(4 collisions, their marks forgotten twice)")
+
+
 def test_timeout_when_the_step_limit_hits_while_exploring():
     got, detail = classify_failure(evidence(stop_reason="max_steps"))
     assert got == TIMEOUT and "explore" in detail
@@ -167,6 +177,18 @@ def test_collector_counts_a_recognisable_goal_and_ignores_far_or_tiny_ones():
     assert ev.goal_recognisable_steps == 1
     assert ev.goal_detected_steps == 0
     assert classify_failure(ev)[0] == SEMANTIC
+
+
+def test_collector_counts_collisions_and_forgotten_marks_into_the_constraint_map_detail():
+    bumped, forgot, last = StepTrace(), StepTrace(), StepTrace(mode="stop", reason=GIVE_UP)
+    bumped.event("collision", "the last move was blocked", "INFO")
+    forgot.event("bumps_forgotten", "nothing reachable: forgetting the 5 cells", "WARN")
+    ev = run_collector([(frame(), bumped), (frame(), bumped), (frame(), forgot),
+                        (frame(), last)]).finish(False, "agent_stop")
+    assert (ev.collision_events, ev.bumps_forgotten) == (2, 1)
+    assert classify_failure(ev) == (
+        CONSTRAINT_MAP, "explored all reachable space without finding the bed (2 collisions, "
+        "their marks forgotten once)")
 
 
 def test_collector_records_what_fed_the_goal_region_and_the_final_state():

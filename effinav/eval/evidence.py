@@ -56,6 +56,9 @@ class EpisodeEvidence:
     """Closest the agent came to the success region (geodesic metres), when the env knows."""
     stuck_recoveries: int = 0
     collision_events: int = 0
+    bumps_forgotten: int = 0
+    """Times the agent forgot its collision marks with nothing left reachable: a Constraint
+    Map failure with these is often an obstacle the camera cannot see, bumped again."""
     vlm_errors: int = 0
     """VLM questions that got no answer at all (server down, timeouts after retries): the
     agent fell back to the nearest frontier, so many of them mean the run did not measure
@@ -104,6 +107,7 @@ class EvidenceCollector:
         kinds = [e.kind for e in trace.events]
         ev.stuck_recoveries += kinds.count("stuck_recovery")
         ev.collision_events += kinds.count("collision")
+        ev.bumps_forgotten += kinds.count("bumps_forgotten")
         ev.vlm_errors += kinds.count("vlm_error")
         if any(d.true_category in (None, d.label) for d in trace.detections):
             ev.goal_detected_steps += 1

@@ -59,7 +59,11 @@ def classify_failure(ev: EpisodeEvidence) -> tuple[str | None, str]:
         return SEMANTIC, (f"the {ev.goal} showed in an offered region at "
                           f"{ev.goal_offered_decisions} VLM decision(s); none chose it")
     if ev.stop_reason == "agent_stop" and ev.final_reason.startswith(EXPLORED_ALL):
-        return CONSTRAINT_MAP, f"explored all reachable space without finding the {ev.goal}"
+        times = {1: "once", 2: "twice"}.get(ev.bumps_forgotten, f"{ev.bumps_forgotten} times")
+        bumps = (f" ({ev.collision_events} collisions, their marks forgotten {times})"
+                 if ev.bumps_forgotten else "")
+        return CONSTRAINT_MAP, (f"explored all reachable space without finding the "
+                                f"{ev.goal}{bumps}")
     if ev.stop_reason == "max_steps" and not ev.committed:
         return TIMEOUT, f"step limit hit while exploring ({ev.final_mode}: {ev.final_reason})"
     return OTHERS, _other_detail(ev)
