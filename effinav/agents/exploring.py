@@ -120,9 +120,9 @@ class AgentConfig:
         "redetect_every": AT_LEAST_ONE, "redecide_every": AT_LEAST_ONE,
         "replan_every": AT_LEAST_ONE, "squeeze_steps": AT_LEAST_ONE,
         "look_around_spacing": NON_NEGATIVE, "frontier_min_size": AT_LEAST_ONE,
-        "forget_bumps": NON_NEGATIVE,
         "frontier_reach": POSITIVE, "max_idle_decisions": AT_LEAST_ONE,
-        "memory_every": AT_LEAST_ONE, "memory_merge_distance": NON_NEGATIVE,
+        "forget_bumps": NON_NEGATIVE, "memory_every": AT_LEAST_ONE,
+        "memory_merge_distance": NON_NEGATIVE,
     }
 
     def check(self) -> None:
