@@ -185,8 +185,12 @@ def test_forgetting_marks_keeps_what_the_camera_saw():
     hits_before = topdown.hits.copy()
     topdown.mark_obstacles_xy(np.array([[1.0, 0.0], [3.025, 0.0], [1.0, 0.0]]))
     assert topdown.obstacle[topdown.spec.to_cell(1.0, 0.0)]
-    assert topdown.forget_marks() == 2, "two cells held marks"
-    assert np.array_equal(topdown.hits, hits_before)
+    topdown.mark_obstacles_xy(np.array([[30.0, 0.0]]))  # the grid grows: marks move with it
+    far = topdown.spec.to_cell(30.0, 0.0)
+    assert topdown.obstacle[far]
+    assert topdown.forget_marks() == 3, "three cells held marks"
+    wall = topdown.spec.to_cell(3.025, 0.0)
+    assert not topdown.hits[far] and topdown.hits.sum() == hits_before.sum()
     assert topdown.free[topdown.spec.to_cell(1.0, 0.0)] and topdown.obstacle[wall]
     assert topdown.forget_marks() == 0, "nothing is left to forget"
 
