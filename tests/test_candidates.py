@@ -54,22 +54,6 @@ def test_no_return_and_beyond_threshold_count_as_far():
     assert far_mask(depth, 5.0).tolist() == [[True, True, True, True, False, False, True]]
 
 
-def test_a_hole_bordered_by_near_depth_is_a_surface_too_close_not_a_way_on():
-    """A Kinect returns nothing under 0.5 m: a door jamb at 0.4 m is a hole in the depth
-    bordered by 0.5 to 0.6 m, while an open doorway's hole is bordered by its jambs and the
-    floor, metres away. Only the doorway is far."""
-    depth = np.full((H, W), 3.0, dtype=np.float32)
-    depth[10:40, 5:30] = 0.0  # the doorway: nothing within range behind it
-    depth[40:, 5:30] = 1.3  # floor below it, nearer than the wall yet not near
-    depth[5:50, 45:75] = 0.55  # a jamb just past the minimum range ...
-    depth[10:45, 50:70] = 0.0  # ... and closer than it
-    assert far_mask(depth)[20, 15] and not far_mask(depth)[20, 60]
-    assert far_mask(depth, near_hole=0)[20, 60], "0 turns the rule off"
-    regions = find_candidates(depth)
-    assert len(regions) == 1 and regions.regions[0].box == (5, 10, 30, 40)
-    assert far_mask(np.zeros((H, W), np.float32)).all(), "no valid border at all: far"
-
-
 def test_small_regions_and_speckle_are_dropped():
     depth = np.full((H, W), 2.0, dtype=np.float32)
     depth[5:9, 5:9] = 9.0  # 16 px, under 1.5 % of 4800

@@ -4,10 +4,8 @@ and the history-aware pruning of those that lead back into explored space.
 As in the paper, a candidate is a connected group of pixels whose depth exceeds a threshold
 (5 m): open space beyond the part of the room the depth camera has already measured. Pixels
 with no return (0, NaN, inf) count as far too: beyond the sensor's range, or an open doorway
-or window with nothing behind it in range -- unless the hole they form is bordered by depth
-nearer than ``NEAR_HOLE_M``: then the camera is looking at a surface too close to measure (an
-Azure Kinect returns nothing under 0.5 m), and a wall an arm's length away is no way on.
-Depth only, no semantics, so the module runs the same on the robot as in the simulator.
+or window with nothing behind it in range. Depth only, no semantics, so the module runs the
+same on the robot as in the simulator.
 
 Regions are numbered 1..K from left to right (by the column of their visual centre), the order
 a reader scans the numbered image in. The visual centre, where the number is drawn, is the
@@ -80,39 +78,13 @@ class CandidateRegions:
         return self.labels == region_id
 
 
-NEAR_HOLE_M = 1.0
-"""A hole of no-return pixels counts as near, not far, when most of the valid pixels round it
-are nearer than this: twice a Kinect's 0.5 m minimum, and nearer than the floor a camera 0.88 m
-up first sees (about 1.2 m), so the floor below an open doorway never makes its hole near."""
-
-
-def far_mask(depth: np.ndarray, threshold: float = 5.0,
-             near_hole: float = NEAR_HOLE_M) -> np.ndarray:
+def far_mask(depth: np.ndarray, threshold: float = 5.0) -> np.ndarray:
     """bool H x W: depth beyond ``threshold`` metres, or no return (0, NaN, inf; negative
-    values are invalid too) in a hole that is not bordered by depth nearer than
-    ``near_hole`` (0: every no-return pixel is far)."""
+    values are invalid too)."""
     depth = np.asarray(depth, dtype=np.float32)
     with np.errstate(invalid="ignore"):
         valid = np.isfinite(depth) & (depth > 0)
-        far = ~valid | (depth > threshold)
-    if near_hole > 0 and valid.any() and not valid.all():
-        far &= ~_near_holes(depth, valid, near_hole)
-    return far
-
-
-def _near_holes(depth: np.ndarray, valid: np.ndarray, near: float) -> np.ndarray:
-    """bool H x W: the no-return pixels of holes (8-connected) most of whose valid border
-    pixels are nearer than ``near``. A hole with no valid border (the whole image) is not."""
-    count, holes = cv2.connectedComponents((~valid).astype(np.uint8), connectivity=8)
-    # Each valid pixel next to a hole takes that hole's label (the largest, where two meet).
-    touching = cv2.dilate(holes.astype(np.float32), np.ones((3, 3), np.uint8))
-    border = valid & (touching > 0)
-    owner = touching[border].astype(np.int64)
-    total = np.bincount(owner, minlength=count)
-    nearby = np.bincount(owner, weights=(depth[border] < near), minlength=count)
-    is_near = (total > 0) & (nearby * 2 > total)
-    is_near[0] = False
-    return is_near[holes]
+        return ~valid | (depth > threshold)
 
 
 def find_candidates(
