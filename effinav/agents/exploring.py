@@ -222,7 +222,7 @@ class ExploringAgent(Agent):
         squeezing = self._squeeze_steps > 0
         self._squeeze_steps = max(0, self._squeeze_steps - 1)
         clearance = 0.0 if squeezing else self.config.clearance
-        free = self._plannable = plannable(self.map, self.config.body_radius + clearance)
+        free = plannable(self.map, self.config.body_radius + clearance)
         trace.timings_ms["map"] = (time.perf_counter() - t0) * 1000.0
         if observation.collided:
             trace.event("collision", "the last move was blocked", "INFO")
@@ -231,7 +231,7 @@ class ExploringAgent(Agent):
         self._look_for_others(observation)
         action = self._decide(observation, free, trace)
         self.step_count += 1
-        self._fill_trace(trace)
+        self._fill_trace(trace, free)
         trace.timings_ms["step"] = (time.perf_counter() - t0) * 1000.0
         return action, trace
 
@@ -415,12 +415,13 @@ class ExploringAgent(Agent):
             self._squeeze_steps = self.config.squeeze_steps
             trace.event("no_path", "nothing reachable with the clearance margin; planning "
                         f"with the bare body radius for {self.config.squeeze_steps} steps")
-        elif self._idle >= self.config.max_idle_decisions and self._forget_bumps(trace):
-            self._idle = 0
         elif self._idle >= self.config.max_idle_decisions:
-            trace.mode = "stop"
-            trace.reason = "no reachable frontier or region left: explored all reachable space"
-            return Action.STOP
+            if not self._forget_bumps(trace):
+                trace.mode = "stop"
+                trace.reason = ("no reachable frontier or region left: explored all reachable "
+                                "space")
+                return Action.STOP
+            self._idle = 0
         trace.mode, trace.reason = "explore", "nothing reachable to explore: turning to look"
         return Action.TURN_LEFT
 
@@ -536,10 +537,11 @@ class ExploringAgent(Agent):
         return np.stack([x, y], axis=1)
 
     # -- trace ----------------------------------------------------------------------------
-    def _fill_trace(self, trace: StepTrace) -> None:
+    def _fill_trace(self, trace: StepTrace, free: np.ndarray) -> None:
+        """What the debugger shows of this step; ``free`` is the grid the step planned on."""
         m = self.map
         trace.map = MapLayers(m.spec, m.obstacle, m.free, m.explored, marked=m.marks > 0,
-                              plannable=self._plannable)
+                              plannable=free)
         trace.frontiers = self.frontier_points()
         nav = self.approacher if self.approacher.has_target else self.explorer
         if nav.path is not None:
