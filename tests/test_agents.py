@@ -16,6 +16,7 @@ from effinav.agents.effinav_agent import EffiNavAgent
 from effinav.agents.frontier import FrontierAgent
 from effinav.envs.sim_env import SimEnv
 from effinav.episodes import make_episodes
+from effinav.eval.failures import EXPLORED_ALL
 from effinav.perception.gt_detector import GroundTruthDetector
 from effinav.sim.house import Box, HouseObject
 from effinav.trace import StepTrace
@@ -269,7 +270,7 @@ def test_collision_marks_that_close_the_way_on_are_forgotten_before_giving_up():
     traces = []
     outcome = run(agent, house, episode, max_steps=300, traces=traces)
     assert outcome.success is False and outcome.stop_reason == "agent_stop"
-    assert "explored all reachable space" in traces[-1].reason
+    assert traces[-1].reason.startswith(EXPLORED_ALL)  # what the failure rules read
 
     house, episode, agent = bed_behind_a_marked_doorway(forget_bumps=2)
     traces = []

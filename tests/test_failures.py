@@ -3,12 +3,9 @@ apply; and the evidence collector on hand-made frames and traces."""
 
 from __future__ import annotations
 
-import inspect
-
 import numpy as np
 import pytest
 
-from effinav.agents import exploring
 from effinav.eval.evidence import EpisodeEvidence, EvidenceCollector
 from effinav.eval.failures import (
     CONSTRAINT_MAP,
@@ -132,10 +129,6 @@ def test_every_cause_is_one_of_the_five():
     for fields in [{}, {"stop_reason": "env_end"}, {"error": "x"},
                    {"stop_reason": "agent_stop", "final_reason": GIVE_UP}]:
         assert cause(**fields) in FAILURE_CAUSES
-
-
-def test_the_agent_still_gives_up_with_the_reason_the_rules_read():
-    assert EXPLORED_ALL in inspect.getsource(exploring)
 
 
 def test_evidence_round_trips_through_json():

@@ -32,6 +32,9 @@ from effinav.planning.freespace import inflate, snap_to_free
 from effinav.trace import MapLayers, StepTrace
 from effinav.types import Action, Observation
 
+EXPLORED_ALL = "no reachable frontier or region left"
+"""How the reason of the give-up stop begins: effinav.eval.failures reads it as Constraint Map."""
+
 
 @dataclass
 class ExplorationTarget:
@@ -418,8 +421,7 @@ class ExploringAgent(Agent):
         elif self._idle >= self.config.max_idle_decisions:
             if not self._forget_bumps(trace):
                 trace.mode = "stop"
-                trace.reason = ("no reachable frontier or region left: explored all reachable "
-                                "space")
+                trace.reason = f"{EXPLORED_ALL}: explored all reachable space"
                 return Action.STOP
             self._idle = 0
         trace.mode, trace.reason = "explore", "nothing reachable to explore: turning to look"

@@ -28,6 +28,7 @@ image); on real data they never fire.
 
 from __future__ import annotations
 
+from effinav.agents.exploring import EXPLORED_ALL
 from effinav.eval.evidence import EpisodeEvidence
 
 CONSTRAINT_MAP = "Constraint Map"
@@ -37,10 +38,6 @@ TIMEOUT = "Timeout"
 OTHERS = "Others"
 FAILURE_CAUSES = (CONSTRAINT_MAP, SEMANTIC, MISMATCH, TIMEOUT, OTHERS)
 """In the order of the paper's failure figure."""
-
-EXPLORED_ALL = "no reachable frontier or region left"
-"""How effinav.agents.exploring.ExploringAgent begins the reason of its give-up stop."""
-
 
 def classify_failure(ev: EpisodeEvidence) -> tuple[str | None, str]:
     """``(cause, detail)``: the cause (None for a success) and one line saying why."""
