@@ -35,6 +35,22 @@ def test_sim_env_is_an_env_and_a_context_manager():
             env.step(Action.MOVE_FORWARD)
 
 
+def test_distance_to_goal_is_zero_exactly_where_stopping_succeeds():
+    """The bed's success boundary (1 m from its footprint) at x = 2.01 falls inside the grid
+    cell [2.00, 2.05) whose centre counts as success: from x = 2.000 to 2.009 the geodesic
+    grid says 0 while stopping fails."""
+    bed = HouseObject(3, "bed", Box((3.41, 1.5, 0.25), (0.8, 1.0, 0.5)), room_id=0)
+    env = SimEnv(box_room(4.0, 3.0, objects=[bed]), SMALL)
+    short = []
+    for x in np.arange(1.990, 2.030, 0.002):
+        env.reset(episode(Pose(float(x), 1.5, 0.0)))
+        distance, success = env.distance_to_goal(), env.is_success()
+        assert (distance == 0.0) == success, (x, distance, success)
+        if 2.0 <= x < 2.009:
+            short.append(distance)
+    assert short and all(0.0 < d <= 0.011 for d in short)  # the straight way in
+
+
 def test_reset_observation_carries_pose_ground_truth_and_room():
     env = bed_room_env()
     obs = env.reset(episode(Pose(1.0, 1.5, 0.0)))

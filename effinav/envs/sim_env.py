@@ -123,17 +123,30 @@ class SimEnv(Env):
         return None if self._start is None else self._distance_from(self._start)
 
     def distance_to_goal(self) -> float | None:
-        return None if self._start is None else self._distance_from(self.kinematics.true_pose)
+        """Driving distance to the success region, 0 exactly where :meth:`is_success` holds.
+        The geodesic map is a grid and the success test is not: a cell whose centre is within
+        ``success_distance`` of the goal also holds points a little beyond it, where the grid
+        says 0 and stopping fails. There what is left is the straight way in."""
+        beyond = self._beyond_success()
+        if beyond is None or beyond <= 0.0:
+            return None if beyond is None else 0.0
+        distance = self._distance_from(self.kinematics.true_pose)
+        return beyond if distance == 0.0 else distance
 
     def is_success(self) -> bool | None:
+        beyond = self._beyond_success()
+        return None if beyond is None else beyond <= 0.0
+
+    def _beyond_success(self) -> float | None:
+        """How far the agent's true position lies outside the success distance of the nearest
+        goal object (<= 0: inside it); None without an episode or goal."""
         goals = self._goal_objects()
         if self._start is None or goals is None:
             return None
         xy = self.kinematics.true_pose.xy
-        return any(
-            float(distance_to_polygon(xy, o.box.footprint())) <= self.success_distance
-            for o in goals
-        )
+        nearest = min((float(distance_to_polygon(xy, o.box.footprint())) for o in goals),
+                      default=math.inf)
+        return nearest - self.success_distance
 
     def _restart(self, pose: Pose) -> Observation:
         if not bool(self.navgrid.is_free(pose.x, pose.y)):
