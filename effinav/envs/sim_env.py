@@ -128,8 +128,10 @@ class SimEnv(Env):
         ``success_distance`` of the goal also holds points a little beyond it, where the grid
         says 0 and stopping fails. There what is left is the straight way in."""
         beyond = self._beyond_success()
-        if beyond is None or beyond <= 0.0:
-            return None if beyond is None else 0.0
+        if beyond is None:
+            return None
+        if beyond <= 0.0:
+            return 0.0
         distance = self._distance_from(self.kinematics.true_pose)
         return beyond if distance == 0.0 else distance
 
