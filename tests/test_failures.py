@@ -94,11 +94,23 @@ def test_semantic_when_the_vlm_never_chose_the_region_showing_the_goal():
     assert cause(goal_offered_decisions=2, goal_chosen_decisions=1) == TIMEOUT
 
 
-def test_others_for_stopping_at_the_real_goal_outside_the_success_distance():
+@pytest.mark.parametrize("left", [None, 0.15, 1.0])
+def test_others_for_stopping_at_the_real_goal_outside_the_success_distance(left):
     got, detail = classify_failure(evidence(
         stop_reason="agent_stop", final_mode="stop", committed=True, fed_categories=["bed"],
-        goal_recognisable_steps=2, goal_detected_steps=2))
+        goal_recognisable_steps=2, goal_detected_steps=2, distance_to_goal_at_end=left))
     assert got == OTHERS and "outside the success distance" in detail
+
+
+def test_others_names_a_stop_metres_from_every_goal_the_episode_counts():
+    """Held-out episode 75: the robot stopped beside a pillow the episode maker left out
+    (unseen from its own success region), 16.9 m by path from every listed pillow."""
+    got, detail = classify_failure(evidence(
+        goal="pillow", stop_reason="agent_stop", final_mode="stop", committed=True,
+        fed_categories=["pillow"], goal_detected_steps=7, distance_to_goal_at_end=16.9))
+    assert got == OTHERS
+    assert detail == ("stopped at a detected pillow 16.9 m by path from every pillow the "
+                      "episode counts (another instance, or goal points far off)")
 
 
 def test_others_for_running_out_of_steps_on_the_way_to_the_real_goal():
@@ -168,7 +180,7 @@ def test_collector_counts_a_recognisable_goal_and_ignores_far_or_tiny_ones():
     ev = run_collector(steps).finish(False, "max_steps")
     assert ev.goal_in_view_steps == 3
     assert ev.goal_recognisable_steps == 1
-    assert ev.goal_detected_steps == 0
+    assert ev.goal_detected_steps == 0 and ev.distance_to_goal_at_end == 2.0
     assert classify_failure(ev)[0] == SEMANTIC
 
 
@@ -198,6 +210,7 @@ def test_collector_records_what_fed_the_goal_region_and_the_final_state():
     assert ev.fed_categories == ["sofa"] and ev.mismatched == ["sofa"]
     assert ev.committed and ev.final_mode == "stop" and ev.goal_detected_steps == 0
     assert ev.min_distance_to_goal == 0.5 and ev.vlm_errors == 1
+    assert ev.distance_to_goal_at_end is None  # the last sample: unreachable, not 0.5
     assert classify_failure(ev)[0] == MISMATCH
 
 

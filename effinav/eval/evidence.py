@@ -54,6 +54,10 @@ class EpisodeEvidence:
     """Of those, decisions whose accepted region was one showing the goal."""
     min_distance_to_goal: float | None = None
     """Closest the agent came to the success region (geodesic metres), when the env knows."""
+    distance_to_goal_at_end: float | None = None
+    """Where it ended (geodesic metres to the success region), when the env knows and the
+    region is reachable: a stop just outside the success distance leaves centimetres, a stop
+    beside an instance the episode does not count leaves metres."""
     stuck_recoveries: int = 0
     collision_events: int = 0
     bumps_forgotten: int = 0
@@ -98,9 +102,12 @@ class EvidenceCollector:
     def __call__(self, step: int, observation: Observation, action, trace) -> None:
         ev = self.evidence
         distance = self.distance_fn() if self.distance_fn is not None else None
-        if distance is not None and math.isfinite(distance):
+        if distance is not None:
+            finite = math.isfinite(distance)
+            ev.distance_to_goal_at_end = distance if finite else None
             best = ev.min_distance_to_goal
-            ev.min_distance_to_goal = distance if best is None else min(best, distance)
+            if finite:
+                ev.min_distance_to_goal = distance if best is None else min(best, distance)
         if trace is None:
             return
         self._last = trace

@@ -17,8 +17,10 @@ Every episode gets exactly one cause; a success gets ``None``. Rules, first matc
 5. **Timeout**: the step limit was hit while the agent was still exploring (it had no goal
    region).
 6. **Others**: anything else: stopped at the detected goal but outside the success distance
-   (map or projection error), detected the goal but did not reach it before the step limit
-   (approach or planning), an episode cut short (recording ran out, interrupted).
+   (map or projection error; or, metres from any goal the episode counts, at another instance
+   of the category or with goal points far off), detected the goal but did not reach it
+   before the step limit (approach or planning), an episode cut short (recording ran out,
+   interrupted).
 
 Mismatch outranks Semantic Understanding because committing to the wrong object is what ended
 the episode; both outrank Constraint Map and Timeout because those describe how the episode
@@ -66,8 +68,17 @@ def classify_failure(ev: EpisodeEvidence) -> tuple[str | None, str]:
     return OTHERS, _other_detail(ev)
 
 
+FAR_FROM_GOAL = 1.0
+"""Metres by path to the success region beyond which a stop at a detected goal is not "just
+outside" it (those leave 0.15 m at most in the evaluations of the README)."""
+
+
 def _other_detail(ev: EpisodeEvidence) -> str:
     if ev.committed and ev.stop_reason == "agent_stop":
+        left = ev.distance_to_goal_at_end
+        if left is not None and left > FAR_FROM_GOAL:
+            return (f"stopped at a detected {ev.goal} {left:.1f} m by path from every "
+                    f"{ev.goal} the episode counts (another instance, or goal points far off)")
         return f"stopped at the detected {ev.goal} but outside the success distance"
     if ev.committed and ev.stop_reason == "max_steps":
         return f"detected the {ev.goal} but did not reach it before the step limit"
