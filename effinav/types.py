@@ -156,6 +156,9 @@ class Observation:
     """Ground truth, int32 H x W category index (see effinav.sim.categories); -1 for none."""
     instance: np.ndarray | None = None
     """Ground truth, int32 H x W object instance id; -1 for walls, floors and no hit."""
+    true_pose: Pose | None = None
+    """Ground truth, where the agent really is when ``pose`` (odometry) drifts; None: the
+    backend does not know, or ``pose`` is the truth."""
     extras: dict = field(default_factory=dict)
     """Backend-specific information (for example the room type under the agent in the sim)."""
 

@@ -137,6 +137,7 @@ def test_odometry_noise_reaches_the_observation_but_not_the_true_pose():
         obs = env.step(Action.MOVE_FORWARD)
     assert env.true_pose().x == pytest.approx(1.75)
     assert obs.pose.distance_to(env.true_pose()) > 1e-3
+    assert obs.true_pose == env.true_pose()  # ground truth for the stand-ins only
 
 
 def test_episodes_replay_identically_with_noise():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -152,6 +153,20 @@ def test_room_priors_decide_when_nothing_is_visible():
         assert exchange.parsed == expected
     assert "bedroom" in ask_ego(oracle, synthetic_context("bed", room_lookup=kitchen_or_bedroom),
                                 np.zeros((40, 80, 3), np.uint8)).raw_answer
+
+
+def test_rooms_are_judged_where_the_pixels_really_are_when_odometry_drifts():
+    """The regions are projected at the odometry pose; a VLM sees the room the pixels show.
+    Here the robot truly faces the other way: region 2, projected into the bedroom (x > 0),
+    really shows the kitchen, and region 1 the bedroom."""
+    blank = np.zeros((40, 80, 3), np.uint8)
+    drifted = synthetic_context("bed", room_lookup=kitchen_or_bedroom)
+    drifted.observation.true_pose = Pose(0.0, 0.0, math.pi)
+    exchange = ask_ego(OracleVLM(), drifted, blank)
+    assert exchange.parsed == 1 and "bedroom" in exchange.raw_answer
+    exact = synthetic_context("bed", room_lookup=kitchen_or_bedroom)
+    exact.observation.true_pose = Pose(0.0, 0.0, 0.0)  # the truth, told: nothing changes
+    assert ask_ego(OracleVLM(), exact, blank).parsed == 2
 
 
 def test_objects_that_stand_near_the_goal_point_the_way():

@@ -1,8 +1,8 @@
 """The built-in simulator as an Env: ray-cast RGB-D frames plus grid kinematics in a House.
 
 Observations carry the odometry pose; the true pose, path length and collision count are kept
-here for metrics. Ground-truth semantic and instance images ride along for the stand-in
-components (oracle VLM, ground-truth detector), and ``extras["room_type"]`` names the room
+here for metrics. Ground-truth semantic and instance images and the true pose ride along for the
+stand-in components (oracle VLM, ground-truth detector), and ``extras["room_type"]`` names the room
 under the agent (None between rooms, e.g. inside a wall's doorway).
 """
 
@@ -180,6 +180,7 @@ class SimEnv(Env):
             collided=collided,
             semantic=frame.semantic,
             instance=frame.instance,
+            true_pose=true,
             extras={"room_type": room.room_type if room is not None else None},
         )
 

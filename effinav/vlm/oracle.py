@@ -50,6 +50,7 @@ How it decides
 
 from __future__ import annotations
 
+import math
 import re
 import zlib
 from collections import Counter
@@ -163,7 +164,8 @@ class OracleContext:
     room_lookup: RoomLookup | None = None
     """Ground truth: the room at a world (x, y), None outside every room. Only a simulator
     knows it (for SimEnv: the type and id of ``room_at(env.house, x, y)``); without it the
-    room type a region leads into is guessed from the objects around it."""
+    room type a region leads into is guessed from the objects around it. Map points are
+    asked at their true places (``map_frame_lookup``): the odometry may drift."""
     more_views: list[tuple[Observation, CandidateRegions]] = field(default_factory=list)
     """Further views the same question shows (a look-around: left, behind, right), each
     with its regions; region ids are unique across all views (``projected`` holds them all)."""
@@ -349,11 +351,13 @@ class OracleVLM(VLM):
         visible = _visible_categories(observation.semantic, _around(regions, region))
         companions = [c for c in co_occurring(goal) if c in visible]
         points = np.asarray(context.projected.get(region, ()), dtype=np.float64).reshape(-1, 2)
-        lookup = context.room_lookup or self.room_lookup
+        world_lookup = context.room_lookup or self.room_lookup
+        lookup = map_frame_lookup(world_lookup, observation) if world_lookup else None
         rooms = _rooms_under(points, lookup) if lookup else []
         leads_into = _room_of(rooms)
         outside = lookup is not None and _inside_share(rooms) < OUTSIDE_SHARE
-        here = lookup(*context.observation.pose.xy) if lookup else None
+        now = context.observation
+        here = map_frame_lookup(world_lookup, now)(*now.pose.xy) if world_lookup else None
         same_room = leads_into is not None and leads_into == here
         if leads_into is not None:
             room = room_type(leads_into.room_type)
@@ -392,6 +396,28 @@ def _visible_categories(semantic: np.ndarray, where) -> set[str]:
     counts = np.bincount(labels + 1, minlength=len(CATEGORIES) + 1)[1:]
     least = max(1, round(MIN_PIXEL_FRACTION * semantic.size))
     return {CATEGORIES[i] for i in np.flatnonzero(counts >= least)}
+
+
+def map_frame_lookup(lookup: RoomLookup, observation: Observation) -> RoomLookup:
+    """``lookup`` for points of the agent's map placed from ``observation``.
+
+    The map, and every region projected onto it, is built at the odometry pose; rooms are
+    ground truth in the world. Under drift a region's projection lies beside where its pixels
+    really are, while a VLM looking at the pixels sees the room they really show: asking the
+    house at the projection would make the stand-in err where no VLM would (a doorway's room
+    taken for the one beside it). The rigid motion from the frame's odometry pose to its true
+    pose takes the points back where they are; exact odometry leaves the lookup as it is."""
+    true, pose = observation.true_pose, observation.pose
+    if true is None or true == pose:
+        return lookup
+    turn = true.yaw - pose.yaw
+    cos, sin = math.cos(turn), math.sin(turn)
+
+    def in_world(x: float, y: float) -> RoomAt | None:
+        dx, dy = x - pose.x, y - pose.y
+        return lookup(true.x + cos * dx - sin * dy, true.y + sin * dx + cos * dy)
+
+    return in_world
 
 
 def _rooms_under(points: np.ndarray, lookup: RoomLookup) -> list[RoomAt | None]:
