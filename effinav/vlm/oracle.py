@@ -357,7 +357,7 @@ class OracleVLM(VLM):
         leads_into = _room_of(rooms)
         outside = lookup is not None and _inside_share(rooms) < OUTSIDE_SHARE
         now = context.observation
-        here = map_frame_lookup(world_lookup, now)(*now.pose.xy) if world_lookup else None
+        here = world_lookup(*(now.true_pose or now.pose).xy) if world_lookup else None
         same_room = leads_into is not None and leads_into == here
         if leads_into is not None:
             room = room_type(leads_into.room_type)
