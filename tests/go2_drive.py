@@ -16,7 +16,9 @@ from effinav.types import Action
 def main() -> int:
     domain = int(sys.argv[1])
     config = Go2ControlConfig(action_timeout_s=60.0)
-    with Go2Robot(DdsTransport("lo", domain), config) as robot:
+    # A generous RPC timeout: on a loaded test machine the fake's StopMove reply can take
+    # longer than the robot's 0.5 s, and the SDK then prints its own complaint on stdout.
+    with Go2Robot(DdsTransport("lo", domain, rpc_timeout_s=5.0), config) as robot:
         reason = robot.execute(Action.TURN_LEFT)
         pose = robot.pose()
         print(f"pose {pose.x:.4f} {pose.y:.4f} {pose.yaw:.4f} {reason}", flush=True)

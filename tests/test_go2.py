@@ -193,6 +193,16 @@ def _requests(log) -> list[dict]:
     return [json.loads(line) for line in log.read_text().splitlines()] if log.exists() else []
 
 
+def _driver_line(driver: subprocess.Popen) -> str:
+    """The driver script's next own line ("pose ..." or "driving"), passing over what the
+    SDK prints on the same stdout (its "[Reader]" and RPC complaints when the machine is
+    loaded); empty at end of output."""
+    for line in driver.stdout:
+        if line.startswith(("pose", "driving")):
+            return line.strip()
+    return ""
+
+
 def test_dds_driver_turns_on_odometry_and_stops_when_interrupted(fake_go2):
     domain, log = fake_go2
     env = dict(os.environ, PYTHONPATH=str(PROJECT_ROOT))
@@ -200,11 +210,11 @@ def test_dds_driver_turns_on_odometry_and_stops_when_interrupted(fake_go2):
                                str(domain)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                               text=True, cwd=PROJECT_ROOT, env=env,
                               preexec_fn=default_sigint)
-    pose_line = driver.stdout.readline().split()
+    pose_line = _driver_line(driver).split()
     assert pose_line[:1] == ["pose"], driver.stderr.read()
     assert float(pose_line[3]) == pytest.approx(math.radians(30), abs=math.radians(5))
     assert abs(float(pose_line[1])) < 0.05 and pose_line[4] == "reached"
-    assert driver.stdout.readline().strip() == "driving"
+    assert _driver_line(driver) == "driving"
     time.sleep(1.0)  # walking now
     interrupted_at = time.time()
     driver.send_signal(signal.SIGINT)
