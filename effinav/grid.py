@@ -82,10 +82,15 @@ class GridSpec:
         off the grid is not free. The simulator's collision test and the planner's
         straight-line checks share this one rule, so a step the planner calls clear is one
         the body can make."""
+        return bool(self.values_at(np.asarray(free, dtype=bool), self.segment_samples(a, b),
+                                   outside=False).all())
+
+    def segment_samples(self, a, b) -> np.ndarray:
+        """Points along the straight world segment from ``a`` to ``b``, at most half a cell
+        apart, both ends included (the samples ``segment_free`` checks)."""
         a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
         n = max(int(math.ceil(float(np.linalg.norm(b - a)) / (0.5 * self.resolution))), 1)
-        points = a + np.linspace(0.0, 1.0, n + 1)[:, None] * (b - a)
-        return bool(self.values_at(np.asarray(free, dtype=bool), points, outside=False).all())
+        return a + np.linspace(0.0, 1.0, n + 1)[:, None] * (b - a)
 
     def mask_of(self, points_xy) -> np.ndarray:
         """Boolean grid of the cells holding at least one of the N x 2 world (x, y) points;

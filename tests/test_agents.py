@@ -258,7 +258,7 @@ def bed_behind_a_marked_doorway(forget_bumps: int):
         first = agent.map is None
         action, trace = original(observation)
         if first:
-            agent.map.mark_obstacles_xy(np.repeat(across, 200, axis=0))
+            agent.map.mark_obstacles_xy(across, weight=200)
         return action, trace
 
     agent.act = act

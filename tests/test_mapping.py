@@ -177,6 +177,33 @@ def test_marked_collision_points_become_obstacles():
     assert topdown.obstacle[topdown.spec.to_cell(30.0, 0.0)], "the grid grew to hold it"
 
 
+def test_a_bump_takes_effect_on_floor_seen_free_many_times_and_heals_after():
+    """Something too low for the camera, or a map shifted by drift: the bumped cell has been
+    seen free in every frame so far. The mark must still make it an obstacle at once, and it
+    takes ``clear_ratio * weight`` further free views to clear it again."""
+    topdown = TopDownMap()
+    view = observe(Pose(0.0, 0.0, 0.0), [WALL])
+    for _ in range(20):
+        topdown.update(view)
+    cell = topdown.spec.to_cell(2.0, 0.0)
+    misses = int(topdown.misses[cell])
+    assert misses >= 20 and topdown.free[cell]
+    topdown.mark_obstacles_xy(np.array([[2.0, 0.0]]), weight=2)
+    assert topdown.obstacle[cell] and not topdown.free[cell]
+    assert misses == 20, "one free view of the cell per frame"
+    views_to_heal = int(topdown.config.clear_ratio * 2) + 1
+    for _ in range(views_to_heal - 1):
+        topdown.update(view)
+    assert topdown.obstacle[cell], "a few free views after the bump do not erase it"
+    for _ in range(2):
+        topdown.update(view)
+    assert topdown.free[cell], "seen free often enough after the bump, it heals"
+    topdown.mark_obstacles_xy(np.array([[2.0, 0.0]]))
+    assert topdown.obstacle[cell]
+    topdown.forget_marks()
+    assert topdown.free[cell] and not topdown.marks.any()
+
+
 def test_forgetting_marks_keeps_what_the_camera_saw():
     topdown = TopDownMap()
     topdown.update(observe(Pose(0.0, 0.0, 0.0), [WALL]))

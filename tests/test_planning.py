@@ -410,3 +410,68 @@ def test_a_segment_is_free_only_if_every_half_cell_sample_is():
     assert not spec.segment_free(free, (0.45, 0.5), (0.65, 0.52))  # a short hop over it
     assert spec.segment_free(free, (0.2, 0.2), (0.2, 0.2))  # a point on a free cell
     assert not spec.segment_free(free, (0.9, 0.5), (1.05, 0.5))  # off the grid
+
+
+def test_follower_never_repeats_a_forward_step_that_was_just_blocked():
+    """A bump the map does not show (too low for the camera, or drift has moved the map):
+    even though the grid calls the heading clear, the follower turns instead of driving into
+    the same obstacle again."""
+    from effinav.grid import GridSpec
+
+    spec = GridSpec(0.0, 0.0, 0.05, 60, 60)
+    free = np.ones(spec.shape, bool)
+    follower = PathFollower()
+    follower.set_path(np.array([[x, 1.5] for x in np.arange(0.5, 2.51, 0.05)]))
+    pose = Pose(0.5, 1.5, 0.0)
+    assert follower.step(pose, False, free, spec).action == Action.MOVE_FORWARD
+    after_bump = follower.step(pose, True, free, spec)
+    assert after_bump.action in (Action.TURN_LEFT, Action.TURN_RIGHT)
+    assert after_bump.mode == "turn"
+
+
+def test_follower_steers_by_the_grid_from_inside_its_margin():
+    """Standing inside the planner's margin near a wall's end (where a bump or drift leaves
+    the body), no line from the body is traversable all the way. The follower must still
+    aim a lookahead along the path, not at the path's next cell (which sends it the long way
+    round), and get out and round the wall without touching it."""
+    from effinav.grid import GridSpec
+
+    spec = GridSpec(0.0, 0.0, 0.05, 60, 60)
+    wall = np.zeros(spec.shape, bool)
+    wall[14:36, 34:36] = True  # x 1.70 .. 1.80, y 0.70 .. 1.80
+    free = ~inflate(wall, 0.25, spec.resolution)
+    start, goal = Pose(1.5, 1.8, 0.0), (2.2, 1.5)
+    snapped = snap_to_free(free, spec.to_cell(start.x, start.y), 10)
+    cells = astar(free, snapped, spec.to_cell(*goal))
+    rows, cols = np.array(cells).T
+    path = np.stack(spec.to_world(rows, cols), axis=1)
+    assert not free[spec.to_cell(start.x, start.y)], "the start is inside the margin"
+
+    def touches_wall(xy):
+        r, c = np.nonzero(wall)
+        centres = np.stack(spec.to_world(r, c), axis=1)
+        return np.min(np.linalg.norm(centres - xy, axis=1)) < 0.18 + 0.025
+
+    follower = PathFollower()
+    follower.set_path(path)
+    first = follower.step(start, False, free, spec)
+    along = np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))
+    aimed = along[int(np.argmin(np.linalg.norm(path[1:] - first.waypoint, axis=1)))]
+    assert aimed >= 0.4, f"aims {aimed:.2f} m along the path, not a lookahead"
+    follower.set_path(path)
+    pose, collided, collisions = start, False, 0
+    for _ in range(80):
+        result = follower.step(pose, collided, free, spec)
+        if result.action == Action.STOP:
+            break
+        collided = False
+        if result.action == Action.MOVE_FORWARD:
+            moved = pose.moved(0.25)
+            if any(touches_wall(p) for p in np.linspace(pose.xy, moved.xy, 6)):
+                collided, collisions = True, collisions + 1
+            else:
+                pose = moved
+        else:
+            pose = pose.turned(TURN if result.action == Action.TURN_LEFT else -TURN)
+    assert result.action == Action.STOP and result.mode == "arrived"
+    assert collisions == 0

@@ -164,7 +164,8 @@ INITIAL_SPIN = "initial spin"
 """Why the first spin of an episode turns (DESIGN.md step 1); it always turns all the way."""
 
 BUMP_WEIGHT = 5
-"""Hits a collision adds to each bumped cell: a few passing free views must not erase it."""
+"""Hits a collision adds to each bumped cell on top of those that outweigh the free views so
+far: a few passing free views after the bump must not erase it."""
 
 
 class ExploringAgent(Agent):
@@ -246,7 +247,7 @@ class ExploringAgent(Agent):
         reach = self.config.body_radius + 0.5 * self.config.map.resolution
         angles = pose.yaw + np.radians([-30.0, -15.0, 0.0, 15.0, 30.0])
         arc = np.stack([pose.x + reach * np.cos(angles), pose.y + reach * np.sin(angles)], 1)
-        self.map.mark_obstacles_xy(np.repeat(arc, BUMP_WEIGHT, axis=0))
+        self.map.mark_obstacles_xy(arc, weight=BUMP_WEIGHT)
 
     def start_spin(self, turns: int, why: str = INITIAL_SPIN) -> None:
         """Turn left ``turns`` times before anything else, keeping each frame seen on the way

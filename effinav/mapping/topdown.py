@@ -170,11 +170,14 @@ class TopDownMap:
         self._explored[window] |= explored
         self._version += 1
 
-    def mark_obstacles_xy(self, xy: np.ndarray) -> None:
-        """Add one hit to the cell under each world point (N x 2), e.g. where the body
-        collided with something the camera could not see. Like any hit it is outvoted once
-        the camera sees through the cell often enough (a bump against nothing heals), and
-        :meth:`forget_marks` takes it back."""
+    def mark_obstacles_xy(self, xy: np.ndarray, weight: int = 1) -> None:
+        """Make the cell under each world point (N x 2) an obstacle now, e.g. where the body
+        collided with something the camera could not see: the cell gets as many hits as the
+        views that saw through it so far call for, plus ``weight`` per point. A bump must
+        take effect even where the floor was seen free many times (something too low for the
+        camera, or a map that drift has shifted); then it is outvoted like any hit once the
+        camera sees through the cell ``clear_ratio * weight`` more times (a bump against
+        nothing heals), and :meth:`forget_marks` takes it back."""
         xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
         if xy.size == 0:
             return
@@ -183,8 +186,13 @@ class TopDownMap:
         self._ensure_covers(int(rows.min()), int(rows.max()) + 1, int(cols.min()),
                             int(cols.max()) + 1)
         rows, cols = self.spec.to_cell(xy[:, 0], xy[:, 1])
-        np.add.at(self._hits, (rows, cols), 1)
-        np.add.at(self._marks, (rows, cols), 1)
+        added = np.zeros_like(self._hits)
+        np.add.at(added, (rows, cols), int(weight))
+        marked = added > 0
+        outvoted_by = np.ceil(self._misses[marked] / self.config.clear_ratio).astype(np.int32)
+        added[marked] += np.maximum(outvoted_by - self._hits[marked], 0)
+        self._hits += added
+        self._marks += added
         self._version += 1
 
     def forget_marks(self) -> int:

@@ -9,7 +9,12 @@ gives the same path and the same collision, forever. Given the planner's travers
 the follower therefore (1) aims at the farthest waypoint within the lookahead that it can see
 in a straight line through traversable cells, and (2) drives along the heading that is
 closest to the waypoint among those whose next forward step stays traversable (turning
-towards it first). Without a grid it falls back to the plain rule.
+towards it first). Two cases need care, both common once odometry drifts: (3) right after a
+bump it never picks the heading that was just blocked, whatever the map says there; (4) when
+the body stands inside the planner's margin (a bump's mark, an obstacle seen late, drift), no
+line from it is traversable all the way, so sight lines and steps count as clear when they
+leave the margin and stay out, instead of the follower driving blindly at the waypoint.
+Without a grid it falls back to the plain rule.
 
 A follower that collides repeatedly or stops making progress along the path is stuck: it
 turns away and steps forward (Habitat has no "back up"), then tells the caller to replan from
@@ -124,7 +129,7 @@ class PathFollower:
             return self._start_recovery(stuck)
         grid = None if free is None else Traversable(free, spec)
         waypoint = self._waypoint(here, grid)
-        turns = self._turns_to_best_heading(pose, waypoint, grid)
+        turns = self._turns_to_best_heading(pose, waypoint, grid, blocked_ahead=collided)
         if turns == 0:
             return FollowerStep(Action.MOVE_FORWARD, "forward", "heading on waypoint",
                                 (float(waypoint[0]), float(waypoint[1])))
@@ -137,7 +142,7 @@ class PathFollower:
 
     def _waypoint(self, here: np.ndarray, grid: Traversable | None) -> np.ndarray:
         """The path point ``lookahead`` further along; with a grid, the farthest point up to
-        there that is in straight-line sight through traversable cells."""
+        there that is in straight-line sight (``Traversable.segment_clear``)."""
         target_arc = self._arc[self._index] + self.config.lookahead
         j = min(int(np.searchsorted(self._arc, target_arc)), len(self._path) - 1)
         if grid is not None:
@@ -148,13 +153,14 @@ class PathFollower:
         return self._path[j]
 
     def _turns_to_best_heading(self, pose: Pose, waypoint: np.ndarray,
-                               grid: Traversable | None) -> int:
+                               grid: Traversable | None, blocked_ahead: bool = False) -> int:
         """Signed number of turns (positive = left) to the heading to drive along next.
 
         Without a grid: the heading nearest the bearing to the waypoint, so the follower turns
         until the error is within half a turn step. With a grid: among headings whose next
-        step stays traversable and gets closer to the waypoint, the one whose step ends
-        nearest to it (fewer turns on ties); none such: the plain rule.
+        step is clear (see ``Traversable.segment_clear``) and gets closer to the waypoint, the
+        one whose step ends nearest to it (fewer turns on ties); none such: the plain rule.
+        ``blocked_ahead`` (the last forward step collided) rules the current heading out.
         """
         cfg = self.config
         turn = math.radians(cfg.turn_deg)
@@ -162,11 +168,15 @@ class PathFollower:
         plain = int(round(error / turn - 1e-9 * np.sign(error)))
         if grid is None:
             return plain
+        if blocked_ahead and plain == 0:
+            plain = 1 if error >= 0 else -1
         here = np.array([pose.x, pose.y])
         now = float(np.linalg.norm(waypoint - here))
         half = int(round(math.pi / turn))
         best, best_distance = plain, math.inf
         for turns in sorted(range(-half + 1, half + 1), key=abs):
+            if blocked_ahead and turns == 0:
+                continue
             heading = pose.yaw + turns * turn
             stop = here + cfg.forward_step * np.array([math.cos(heading), math.sin(heading)])
             distance = float(np.linalg.norm(waypoint - stop))
@@ -226,4 +236,11 @@ class Traversable:
         self.spec = spec
 
     def segment_clear(self, a: np.ndarray, b: np.ndarray) -> bool:
-        return self.spec.segment_free(self.free, a, b)
+        """Whether the body can go straight from ``a`` to ``b``: traversable all the way, or,
+        from a start inside the margin, from where the segment first leaves the margin to its
+        end (it gets out and stays out; going deeper, or crossing an obstacle once out, is
+        not clear). From a traversable start this is ``GridSpec.segment_free``."""
+        free = self.spec.values_at(self.free, self.spec.segment_samples(a, b), outside=False)
+        if not free[-1]:
+            return False
+        return bool(free[int(np.argmax(free)):].all())
