@@ -186,11 +186,9 @@ def test_a_bump_takes_effect_on_floor_seen_free_many_times_and_heals_after():
     for _ in range(20):
         topdown.update(view)
     cell = topdown.spec.to_cell(2.0, 0.0)
-    misses = int(topdown.misses[cell])
-    assert misses >= 20 and topdown.free[cell]
+    assert topdown.misses[cell] == 20 and topdown.free[cell], "seen free once a frame"
     topdown.mark_obstacles_xy(np.array([[2.0, 0.0]]), weight=2)
     assert topdown.obstacle[cell] and not topdown.free[cell]
-    assert misses == 20, "one free view of the cell per frame"
     views_to_heal = int(topdown.config.clear_ratio * 2) + 1
     for _ in range(views_to_heal - 1):
         topdown.update(view)
