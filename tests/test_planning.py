@@ -447,10 +447,10 @@ def test_follower_steers_by_the_grid_from_inside_its_margin():
     path = np.stack(spec.to_world(rows, cols), axis=1)
     assert not free[spec.to_cell(start.x, start.y)], "the start is inside the margin"
 
+    wall_centres = np.stack(spec.to_world(*np.nonzero(wall)), axis=1)
+
     def touches_wall(xy):
-        r, c = np.nonzero(wall)
-        centres = np.stack(spec.to_world(r, c), axis=1)
-        return np.min(np.linalg.norm(centres - xy, axis=1)) < 0.18 + 0.025
+        return np.min(np.linalg.norm(wall_centres - xy, axis=1)) < 0.18 + 0.025
 
     follower = PathFollower()
     follower.set_path(path)
