@@ -315,6 +315,41 @@ def test_a_wall_the_map_already_holds_is_no_way_on():
     assert ask_yes_no(oracle, [image], "bed").parsed is True
 
 
+def test_a_wall_seen_again_from_a_drifted_pose_is_still_a_wall():
+    """The robot truly stands at the origin, its odometry says 0.5 m further on; earlier
+    frames mapped the wall 3 m ahead where it is. Seen from the drifted pose the wall's
+    pixels land 0.5 m past the mapped cells and would look open; judged where the pixels
+    really are (``true_map``, the frames mapped at their true poses) it is the wall again.
+    The check image, the agent's own map, is left as it is."""
+    context = synthetic_context("bed")
+    true_obs = context.observation
+    h, w = true_obs.depth.shape
+    true_obs.depth[:, : w // 2] = 3.0
+    spec = GridSpec(-10.0, -10.0, 0.05, 400, 400)
+    nothing = np.zeros((400, 400), bool)
+    wall = spec.mask_of(surface_points(true_obs, context.regions.labels, 1))
+    layers = MapLayers(spec, wall, nothing, nothing)
+    drifted = dataclasses.replace(true_obs, pose=Pose(0.5, 0.0, 0.0), true_pose=Pose(0.0, 0.0, 0.0))
+    image = np.zeros((h, w, 3), np.uint8)
+
+    def verdict(observation=drifted, **kw):
+        oracle = OracleVLM()
+        oracle.observe(dataclasses.replace(context, observation=observation, map=layers,
+                                           checking=1, **kw))
+        return ask_yes_no(oracle, [image], "bed")
+
+    assert verdict().parsed is True  # the drifted pixels miss the mapped wall
+    rejected = verdict(true_map=layers)
+    assert rejected.parsed is False and "wall" in rejected.raw_answer
+    # where a view's odometry is exact its pixels are judged on the agent's map (here open),
+    # whatever the true map holds (here a wall where those pixels land)
+    exact = dataclasses.replace(drifted, true_pose=drifted.pose)
+    wall_there = spec.mask_of(surface_points(exact, context.regions.labels, 1))
+    assert verdict(observation=exact).parsed is True
+    assert verdict(observation=exact, true_map=MapLayers(spec, wall_there, nothing,
+                                                          nothing)).parsed is True
+
+
 def test_the_far_wall_of_an_unexplored_room_next_door_is_a_way_on():
     """Facing -x from the bedroom, region 1 ends on a mapped wall 3 m away that stands in the
     living room next door. While the living room around that wall is unexplored (the map

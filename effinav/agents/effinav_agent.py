@@ -34,7 +34,8 @@ from effinav.perception.check_image import render_check_image
 from effinav.planning.astar import distance_map
 from effinav.planning.freespace import snap_to_free
 from effinav.trace import MapLayers, StepTrace
-from effinav.types import Observation
+from effinav.types import Action, Observation
+from effinav.vlm.true_frame_map import TrueFrameMap
 from effinav.vlm.vqa import ask_choice, ask_yes_no
 
 
@@ -89,6 +90,16 @@ class EffiNavAgent(ExploringAgent):
         self.vlm = vlm
         self.effinav = effinav or EffiNavConfig()
         self.vlm_calls = 0
+
+    def start_episode(self, goals: list[str]) -> None:
+        super().start_episode(goals)
+        self._true_frame_map = TrueFrameMap()
+        """Ground truth for a stand-in VLM only (see ``_show_oracle``); the agent never reads it."""
+
+    def act(self, observation: Observation) -> tuple[Action, StepTrace]:
+        if hasattr(self.vlm, "observe"):
+            self._true_frame_map.see(observation, self.map, self.config.map)
+        return super().act(observation)
 
     def choose_exploration(self, observation: Observation, free: np.ndarray,
                            trace: StepTrace) -> ExplorationTarget | None:
@@ -237,4 +248,5 @@ class EffiNavAgent(ExploringAgent):
         first, *more = views
         observe(OracleContext(self.goal, first.observation, first.regions, projected,
                               map=layers, offered=list(offered), checking=checking,
-                              more_views=[(v.observation, v.regions) for v in more]))
+                              more_views=[(v.observation, v.regions) for v in more],
+                              true_map=self._true_frame_map.layers()))

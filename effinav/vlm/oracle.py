@@ -35,7 +35,8 @@ How it decides
     that usually stand near the goal, and how much new space it opens onto: the share of its
     projection outside explored space, times the share of its pixels that show open space
     rather than a wall the robot's map already holds (the far wall of the next room, seen
-    through a doorway, does not close the way while that room is still unexplored).
+    through a doorway, does not close the way while that room is still unexplored). Under
+    odometry drift that wall is looked up on ``true_map``, where the pixels really are.
     The room and object hints count less for a region leading into the room the robot
     stands in (it has just looked around there; another room of the same type, the bedroom
     next door, counts in full). Several images (a look-around) are one
@@ -50,6 +51,7 @@ How it decides
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 import zlib
@@ -61,6 +63,7 @@ from typing import NamedTuple
 import cv2
 import numpy as np
 
+from effinav.grid import GridSpec
 from effinav.mapping.projection import observation_camera_to_world, pixel_points_world
 from effinav.perception.candidates import CandidateRegions, depth_at, explored_depth
 from effinav.sim.categories import (
@@ -169,6 +172,10 @@ class OracleContext:
     more_views: list[tuple[Observation, CandidateRegions]] = field(default_factory=list)
     """Further views the same question shows (a look-around: left, behind, right), each
     with its regions; region ids are unique across all views (``projected`` holds them all)."""
+    true_map: MapLayers | None = None
+    """Ground truth: the same frames mapped at their true poses (``TrueFrameMap``), None while
+    the odometry is exact. Only what the pixels show is judged on it (whether a region ends
+    on a wall already seen); what the check image shows stays ``map``."""
 
     @property
     def views(self) -> list[tuple[Observation, CandidateRegions]]:
@@ -297,7 +304,7 @@ class OracleVLM(VLM):
         if not options:
             raise VLMError("the oracle stand-in was asked to choose an area, but the context "
                            "offers none")
-        facts = _map_facts(context.map)
+        facts = _map_facts(context)
         evidence = [self._evidence(context, region, facts) for region in options]
         best = max(evidence, key=lambda e: (e.score, e.area))
         others = [e for e in evidence if e is not best]
@@ -315,7 +322,7 @@ class OracleVLM(VLM):
                 f"is {region!r}; set it to the id of the region painted green (one of "
                 f"{context.all_ids})"
             )
-        evidence = self._evidence(context, region, _map_facts(context.map))
+        evidence = self._evidence(context, region, _map_facts(context))
         good = (evidence.goal_visible or evidence.new_space >= NEW_SHARE) and not evidence.outside
         if erred:
             good = not good
@@ -365,7 +372,7 @@ class OracleVLM(VLM):
             room = _room_from_objects(visible)
         prior = dict(likely_rooms(goal)).get(room, 0.0) if room else 0.0
         inside = regions.labels == region
-        open_share = _open_share(observation, inside, context.map, facts)
+        open_share = _pixels_open_share(observation, inside, context, facts)
         next_door = leads_into is not None and here is not None and leads_into != here
         if next_door and open_share < 1.0:  # at 1.0 there is nothing to add: skip the lookups
             open_share = max(open_share,
@@ -454,14 +461,23 @@ class _MapFacts(NamedTuple):
     """:func:`explored_depth` of the explored layer."""
     walls: np.ndarray
     """bool, the obstacle cells grown by one cell (8-neighbourhood)."""
+    true_walls: np.ndarray | None
+    """The same of ``OracleContext.true_map`` (None without one)."""
 
 
-def _map_facts(map_layers: MapLayers | None) -> _MapFacts | None:
-    """The :class:`_MapFacts` of the map (once per question), None without a map."""
+def _map_facts(context: OracleContext) -> _MapFacts | None:
+    """The :class:`_MapFacts` of the context's maps (once per question), None without a map."""
+    map_layers = context.map
     if map_layers is None:
         return None
-    walls = cv2.dilate(map_layers.obstacle.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
-    return _MapFacts(explored_depth(map_layers.explored, map_layers.spec.resolution), walls)
+    true_map = context.true_map
+    return _MapFacts(explored_depth(map_layers.explored, map_layers.spec.resolution),
+                     _grown(map_layers.obstacle),
+                     None if true_map is None else _grown(true_map.obstacle))
+
+
+def _grown(obstacle: np.ndarray) -> np.ndarray:
+    return cv2.dilate(obstacle.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
 
 
 def _novelty(points: np.ndarray, map_layers: MapLayers | None,
@@ -475,11 +491,11 @@ def _novelty(points: np.ndarray, map_layers: MapLayers | None,
     return float(np.mean(depth_at(facts.depth, map_layers.spec, points) <= REVISIT_DEPTH_M))
 
 
-def _open_share(observation: Observation, inside: np.ndarray,
-                map_layers: MapLayers | None, facts: _MapFacts | None) -> float:
+def _open_share(observation: Observation, inside: np.ndarray, spec: GridSpec | None,
+                walls: np.ndarray | None) -> float:
     """Share of a region's pixels (``inside``, a sample of them) that show open space: no
-    depth return, or a surface the map does not yet hold as an obstacle (within one cell,
-    ``facts.walls``).
+    depth return, or a surface the map (``spec``) does not yet hold as an obstacle (within
+    one cell: ``walls``, see :class:`_MapFacts`).
 
     In a small room the regions lie beyond 3.5 or 2.5 m and are often the room's own far
     wall, which the map already holds; a VLM sees a bare wall, no way on, while the region's
@@ -489,7 +505,7 @@ def _open_share(observation: Observation, inside: np.ndarray,
     rows, cols = np.nonzero(inside)
     if rows.size == 0:
         return 0.0
-    if map_layers is None or facts is None:
+    if spec is None or walls is None:
         return 1.0
     picks = _spread(rows.size, OPEN_SAMPLES)
     rows, cols = rows[picks], cols[picks]
@@ -497,8 +513,22 @@ def _open_share(observation: Observation, inside: np.ndarray,
     valid = np.isfinite(depth) & (depth > 0)
     points = pixel_points_world(depth[valid], rows[valid], cols[valid],
                                 observation.intrinsics, observation_camera_to_world(observation))
-    closed = np.count_nonzero(map_layers.spec.values_at(facts.walls, points[:, :2]))
+    closed = np.count_nonzero(spec.values_at(walls, points[:, :2]))
     return 1.0 - closed / rows.size
+
+
+def _pixels_open_share(observation: Observation, inside: np.ndarray, context: OracleContext,
+                       facts: _MapFacts | None) -> float:
+    """:func:`_open_share` where the pixels really are: on ``context.true_map`` at the view's
+    true pose when its odometry has drifted (a wall seen again from a drifted pose lands off
+    the cells that hold it, and would look open), else on the agent's map with ``facts``."""
+    if facts is None:
+        return _open_share(observation, inside, None, None)
+    true_pose = observation.true_pose
+    if facts.true_walls is None or true_pose is None or true_pose == observation.pose:
+        return _open_share(observation, inside, context.map.spec, facts.walls)
+    return _open_share(dataclasses.replace(observation, pose=true_pose), inside,
+                       context.true_map.spec, facts.true_walls)
 
 
 def _unexplored_near(points: np.ndarray, room: RoomAt, lookup: RoomLookup,
