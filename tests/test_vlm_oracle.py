@@ -289,17 +289,24 @@ def surface_points(obs: Observation, labels: np.ndarray, region: int) -> np.ndar
     return points[:, :2]
 
 
+def wall_three_metres_ahead():
+    """(context, spec, nothing, image): ``synthetic_context("bed")`` whose region 1 ends on a
+    wall 3 m ahead (region 2 shows no return), a 20 m map grid, an empty layer of it and a
+    blank image of the view's size."""
+    context = synthetic_context("bed")
+    depth = context.observation.depth
+    h, w = depth.shape
+    depth[:, : w // 2] = 3.0
+    nothing = np.zeros((400, 400), bool)
+    return context, GridSpec(-10.0, -10.0, 0.05, 400, 400), nothing, np.zeros((h, w, 3), np.uint8)
+
+
 def test_a_wall_the_map_already_holds_is_no_way_on():
     """Region 1 ends on a wall 3 m away, region 2 shows no return (open). Before the wall is
     on the map both open onto new space (the larger, 1, wins); once the map holds it, a VLM
     sees a bare wall: region 2 is chosen and the check turns the wall down, saying why."""
-    context = synthetic_context("bed")
+    context, spec, nothing, image = wall_three_metres_ahead()
     obs = context.observation
-    h, w = obs.depth.shape
-    obs.depth[:, : w // 2] = 3.0
-    spec = GridSpec(-10.0, -10.0, 0.05, 400, 400)
-    nothing = np.zeros((400, 400), bool)
-    image = np.zeros((h, w, 3), np.uint8)
     unmapped = dataclasses.replace(context, map=MapLayers(spec, nothing, nothing, nothing))
     assert ask_ego(OracleVLM(), unmapped, image).parsed == 1
 
@@ -321,16 +328,12 @@ def test_a_wall_seen_again_from_a_drifted_pose_is_still_a_wall():
     pixels land 0.5 m past the mapped cells and would look open; judged where the pixels
     really are (``true_map``, the frames mapped at their true poses) it is the wall again.
     The check image, the agent's own map, is left as it is."""
-    context = synthetic_context("bed")
+    context, spec, nothing, image = wall_three_metres_ahead()
     true_obs = context.observation
-    h, w = true_obs.depth.shape
-    true_obs.depth[:, : w // 2] = 3.0
-    spec = GridSpec(-10.0, -10.0, 0.05, 400, 400)
-    nothing = np.zeros((400, 400), bool)
     wall = spec.mask_of(surface_points(true_obs, context.regions.labels, 1))
     layers = MapLayers(spec, wall, nothing, nothing)
-    drifted = dataclasses.replace(true_obs, pose=Pose(0.5, 0.0, 0.0), true_pose=Pose(0.0, 0.0, 0.0))
-    image = np.zeros((h, w, 3), np.uint8)
+    drifted = dataclasses.replace(true_obs, pose=Pose(0.5, 0.0, 0.0),
+                                  true_pose=Pose(0.0, 0.0, 0.0))
 
     def verdict(observation=drifted, **kw):
         oracle = OracleVLM()
