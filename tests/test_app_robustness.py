@@ -81,9 +81,15 @@ def test_ctrl_c_ends_the_episode_marked_interrupted(tmp_path):
 
 
 FILE_LIMIT_BYTES = 500_000
-"""A file-size limit the recording outgrows after about 20 of its 61 steps (Rerun batches
-the writes, so how many land before it varies): the writes past it fail as on a full disk
-(EFBIG rather than ENOSPC), without a small disk to mount. At 1.5 MB all 61 fitted once."""
+"""A file-size limit the recording outgrows after 12 of its 61 steps: the writes past it fail
+as on a full disk (EFBIG rather than ENOSPC), without a small disk to mount."""
+
+FLUSH_TICK_S = "0.02"
+"""Rerun's batcher hands the file everything logged in one tick (200 ms by default) as one
+batch, and the batch being written when the space runs out is lost. This fast 60-step run
+logs 40 steps in some ticks, so with the default the first batch of camera frames was
+sometimes the one cut (0 steps read back, 1 run in 3 here). A 20 ms tick makes the batches a
+few steps each, so the test checks what it is about: the batches that fitted read back."""
 
 
 def _file_size_limit() -> None:
@@ -97,7 +103,8 @@ def test_a_recording_cut_short_by_the_disk_keeps_the_result_and_the_steps(tmp_pa
     command = [sys.executable, "-m", "app.cli", "run", "--env", "sim", "--agent", "frontier",
                "--goal", "bed", "--seed", "3", "--max-steps", "60", "--out", str(out), "--json"]
     run = subprocess.run(command, capture_output=True, text=True, timeout=300,
-                         cwd=Path(__file__).resolve().parents[1], preexec_fn=_file_size_limit)
+                         cwd=Path(__file__).resolve().parents[1], preexec_fn=_file_size_limit,
+                         env={**os.environ, "RERUN_FLUSH_TICK_SECS": FLUSH_TICK_S})
     assert run.returncode == 1, run.stderr
     summary = json.loads(run.stdout)  # the episode's result is printed all the same
     assert summary["steps"] == 60 and summary["recording"] == str(out)
