@@ -88,7 +88,7 @@ FLUSH_TICK_S = "0.02"
 """Rerun's batcher hands the file everything logged in one tick (200 ms by default) as one
 batch, and the batch being written when the space runs out is lost. This fast 60-step run
 logs 40 steps in some ticks, so with the default the first batch of camera frames was
-sometimes the one cut (0 steps read back, 1 run in 9 here). A 20 ms tick makes the batches a
+sometimes the one cut (0 steps read back, 2 runs in 9 here). A 20 ms tick makes the batches a
 few steps each, so the test checks what it is about: the batches that fitted read back."""
 
 
