@@ -33,7 +33,7 @@ from effinav.perception.candidates import prune_explored
 from effinav.perception.check_image import render_check_image
 from effinav.planning.astar import distance_map
 from effinav.planning.freespace import snap_to_free
-from effinav.trace import MapLayers, StepTrace
+from effinav.trace import StepTrace
 from effinav.types import Action, Observation
 from effinav.vlm.true_frame_map import TrueFrameMap
 from effinav.vlm.vqa import ask_choice, ask_yes_no
@@ -125,7 +125,6 @@ class EffiNavAgent(ExploringAgent):
     def _decide_region(self, observation: Observation, free: np.ndarray,
                        trace: StepTrace) -> ExplorationTarget | None:
         cfg = self.effinav
-        spec = self.map.spec
         frames = self.panorama(observation) if cfg.use_look_around_views else [observation]
         views, projected, offered, dropped = [], {}, [], {}
         for frame, direction in zip(frames, DIRECTIONS[: len(frames)], strict=True):
@@ -146,7 +145,7 @@ class EffiNavAgent(ExploringAgent):
         if not offered:
             trace.reason = "every candidate region lies inside the explored area"
             return None
-        layers = MapLayers(spec, self.map.obstacle, self.map.free, self.map.explored)
+        layers = self.map.layers()
         remaining = list(offered)
         where = f" over {len(views)} views" if len(views) > 1 else ""
         while remaining:

@@ -52,6 +52,7 @@ from effinav.grid import GridSpec
 from effinav.mapping.config import MapConfig
 from effinav.mapping.projection import observation_camera_to_world
 from effinav.mapping.scan import scan_depth
+from effinav.trace import MapLayers
 from effinav.types import CameraIntrinsics, Observation
 
 _POLY_SHIFT = 3
@@ -109,6 +110,11 @@ class TopDownMap:
     def misses(self) -> np.ndarray:
         """int32 [row, col]: frames in which the camera saw through the cell."""
         return _read_only(self._misses)
+
+    def layers(self) -> MapLayers:
+        """The obstacle, free and explored layers as they stand now, for the VLM side (the
+        check image, the oracle stand-in); the step's trace adds marks and the planner's grid."""
+        return MapLayers(self.spec, self.obstacle, self.free, self.explored)
 
     # ----------------------------------------------------------------------- updates
     def update(self, observation: Observation) -> None:

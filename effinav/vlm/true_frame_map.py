@@ -47,5 +47,4 @@ class TrueFrameMap:
 
     def layers(self) -> MapLayers | None:
         """The map's layers, in the true frame; None while the odometry has been exact."""
-        m = self._map
-        return None if m is None else MapLayers(m.spec, m.obstacle, m.free, m.explored)
+        return None if self._map is None else self._map.layers()
