@@ -18,7 +18,8 @@ from effinav.types import Observation
 
 SMOOTHING_RADIUS = 2
 """Half-width, in pixels, of the window whose median replaces each goal pixel's depth (5 x 5).
-Measured under Kinect-like noise (1 %): README, "With Kinect-like sensor noise"."""
+Measured under Kinect-like noise (1 %): docs/quality-log.md, "Why goal points are lifted from
+smoothed depth"."""
 
 
 def goal_points(
