@@ -141,12 +141,42 @@ def test_module_c_dilates_an_unreachable_destination():
     free[row - 3:row + 4, col - 3:col + 20] = True
     target_xy = np.array(spec.to_world(row, col + 24))[None, :]  # 4 cells past free space
     agent.effinav.destination_dilations = 2
-    assert agent.destination(target_xy, free, observation) is None
+    assert agent.destinations({1: target_xy}, [1], free, observation) == {1: None}
     agent.effinav.destination_dilations = 5
-    dest = agent.destination(target_xy, free, observation)
+    dest = agent.destinations({1: target_xy}, [1], free, observation)[1]
     assert dest is not None
     r, c = spec.to_cell(dest[0], dest[1])
     assert free[r, c] and c == col + 19
+
+
+def first_decision_on_a_patch_of_floor(prune_unreachable: bool):
+    """One decision after the first frame, planned on a 7 x 7-cell patch of free floor around
+    the robot: the candidate region lies outside it, out of reach."""
+    house, episode = generated_episode(3)
+    env = SimEnv(house)
+    agent = EffiNavAgent(oracle_for(house), GroundTruthDetector())
+    agent.effinav.use_look_around_views = False
+    agent.effinav.prune_unreachable = prune_unreachable
+    agent.reset("bed")
+    observation = env.reset(episode)
+    agent.act(observation)
+    spec = agent.map.spec
+    free = np.zeros(spec.shape, bool)
+    row, col = spec.to_cell(observation.pose.x, observation.pose.y)
+    free[row - 3:row + 4, col - 3:col + 4] = True
+    trace, calls = StepTrace(), agent.vlm_calls
+    target = agent.choose_exploration(observation, free, trace)
+    return target, agent.vlm_calls - calls, trace
+
+
+def test_an_unreachable_region_is_not_offered_to_the_vlm():
+    target, calls, trace = first_decision_on_a_patch_of_floor(prune_unreachable=True)
+    assert target is None and calls == 0 and not trace.exchanges
+    assert trace.candidate_ids == [] and trace.reason == "no candidate region has a reachable cell"
+    assert any(e.kind == "no_path" and "regions [1]" in e.message for e in trace.events)
+    # The paper's order asks both modules about it first.
+    target, calls, trace = first_decision_on_a_patch_of_floor(prune_unreachable=False)
+    assert target is None and calls == 4 and trace.candidate_ids == [1]
 
 
 def test_stop_is_the_last_action():

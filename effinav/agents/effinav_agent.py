@@ -12,7 +12,9 @@ One exploration decision (DESIGN.md steps 3-7):
   error, an exhausted replay file) -> the nearest frontier;
 * **module c**: the accepted region's projected cells are destination candidates; the
   nearest reachable one wins; if none is reachable the mask is dilated a cell at a time up to
-  ``destination_dilations`` times.
+  ``destination_dilations`` times. Module c's rule is applied to every candidate *before*
+  module a is asked (``prune_unreachable``): a region the robot cannot reach is not offered,
+  so no question is spent on it.
 
 Everything else (map, spin, detection, approach, stop, re-deciding) is the ExploringAgent's.
 """
@@ -58,6 +60,11 @@ class EffiNavConfig:
     """Ablation switch for history-aware pruning."""
     use_global_check: bool = True
     """Ablation switch for module b (the top-down check)."""
+    prune_unreachable: bool = True
+    """Drop candidates with no reachable destination (module c's rule) before asking.
+    Without it (the paper's order) such a region costs both questions and is dropped only
+    once accepted; while the robot turns in place with nothing reachable, that repeats
+    every step."""
     max_attempts: int = 3
     """Questions per VQA before an anomaly counts as "no decision"."""
     destination_dilations: int = 8
@@ -137,13 +144,19 @@ class EffiNavAgent(ExploringAgent):
         ahead = views[0].regions
         trace.candidates = ahead.labels
         trace.pruned_ids = sorted(i for i in dropped if i in ahead.ids)
-        trace.candidate_ids = [i for i in offered if i in ahead.ids]
-        trace.candidate_centres = [c.centre for c in ahead.regions if c.id in offered]
         if not projected:
             trace.reason = "no far region in view"
             return None
         if not offered:
             trace.reason = "every candidate region lies inside the explored area"
+            return None
+        destinations = self.destinations(projected, offered, free, observation)
+        if cfg.prune_unreachable:
+            offered = self._drop_unreachable(offered, destinations, trace)
+        trace.candidate_ids = [i for i in offered if i in ahead.ids]
+        trace.candidate_centres = [c.centre for c in ahead.regions if c.id in offered]
+        if not offered:
+            trace.reason = "no candidate region has a reachable cell"
             return None
         layers = self.map.layers()
         remaining = list(offered)
@@ -178,7 +191,7 @@ class EffiNavAgent(ExploringAgent):
                 if check.parsed is not True:
                     remaining.remove(chosen)
                     continue
-            destination = self.destination(projected[chosen], free, observation)
+            destination = destinations[chosen]
             if destination is None:
                 trace.event("no_path", f"region {chosen} has no reachable cell; dropping it")
                 remaining.remove(chosen)
@@ -209,17 +222,36 @@ class EffiNavAgent(ExploringAgent):
                 break
         return view, projected, offered, dropped
 
-    def destination(self, points_xy: np.ndarray, free: np.ndarray,
-                    observation: Observation) -> np.ndarray | None:
-        """Module c: the nearest reachable cell of the region's projection, dilating the
-        destination mask one cell at a time when none is reachable."""
+    @staticmethod
+    def _drop_unreachable(offered: list[int], destinations: dict,
+                          trace: StepTrace) -> list[int]:
+        """The offered ids that module c can reach, with an event naming the others."""
+        unreachable = [i for i in offered if destinations[i] is None]
+        if unreachable:
+            trace.event("no_path", f"regions {unreachable} have no reachable cell; not "
+                        "offering them")
+        return [i for i in offered if i not in unreachable]
+
+    def destinations(self, projected: dict[int, np.ndarray], ids: list[int],
+                     free: np.ndarray, observation: Observation) -> dict[int, np.ndarray | None]:
+        """Module c for each region of ``ids``: the nearest reachable cell of its projection,
+        dilating the destination mask one cell at a time when none is reachable; None where
+        even the last dilation reaches nothing. One distance map from the robot serves all."""
+        dist = self._path_distances(free, observation)
+        return {i: None if dist is None else self._nearest_reachable(projected[i], dist)
+                for i in ids}
+
+    def _path_distances(self, free: np.ndarray, observation: Observation) -> np.ndarray | None:
+        """Path length (cells) from the robot to every free cell; None if the robot cannot
+        be snapped onto free space."""
         spec = self.map.spec
-        mask = spec.mask_of(points_xy).astype(np.uint8)
         start = spec.to_cell(observation.pose.x, observation.pose.y)
         start = snap_to_free(free, (int(start[0]), int(start[1])), 1.0 / spec.resolution)
-        if start is None:
-            return None
-        dist = distance_map(free, start)
+        return None if start is None else distance_map(free, start)
+
+    def _nearest_reachable(self, points_xy: np.ndarray, dist: np.ndarray) -> np.ndarray | None:
+        spec = self.map.spec
+        mask = spec.mask_of(points_xy).astype(np.uint8)
         kernel = np.ones((3, 3), np.uint8)
         for _ in range(self.effinav.destination_dilations + 1):
             reachable = mask.astype(bool) & np.isfinite(dist)
