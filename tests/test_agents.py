@@ -128,16 +128,23 @@ def test_exhausted_replay_file_falls_back_and_the_run_goes_on(tmp_path):
     assert any(e.kind == "frontier_fallback" for e in events)
 
 
-def test_module_c_dilates_an_unreachable_destination():
+def after_the_first_frame(**effinav_settings):
+    """An EffiNav agent in house 3 that has seen its first frame, the frame, and a planning
+    grid with no free cell yet (each test opens the patch of floor it needs)."""
     house, episode = generated_episode(3)
-    env = SimEnv(house)
     agent = EffiNavAgent(oracle_for(house), GroundTruthDetector())
+    for key, value in effinav_settings.items():
+        setattr(agent.effinav, key, value)
     agent.reset("bed")
-    observation = env.reset(episode)
+    observation = SimEnv(house).reset(episode)
     agent.act(observation)
+    row, col = agent.map.spec.to_cell(observation.pose.x, observation.pose.y)
+    return agent, observation, np.zeros(agent.map.spec.shape, bool), row, col
+
+
+def test_module_c_dilates_an_unreachable_destination():
+    agent, observation, free, row, col = after_the_first_frame()
     spec = agent.map.spec
-    free = np.zeros(spec.shape, bool)
-    row, col = spec.to_cell(observation.pose.x, observation.pose.y)
     free[row - 3:row + 4, col - 3:col + 20] = True
     target_xy = np.array(spec.to_world(row, col + 24))[None, :]  # 4 cells past free space
     agent.effinav.destination_dilations = 2
@@ -152,17 +159,8 @@ def test_module_c_dilates_an_unreachable_destination():
 def first_decision_on_a_patch_of_floor(prune_unreachable: bool):
     """One decision after the first frame, planned on a 7 x 7-cell patch of free floor around
     the robot: the candidate region lies outside it, out of reach."""
-    house, episode = generated_episode(3)
-    env = SimEnv(house)
-    agent = EffiNavAgent(oracle_for(house), GroundTruthDetector())
-    agent.effinav.use_look_around_views = False
-    agent.effinav.prune_unreachable = prune_unreachable
-    agent.reset("bed")
-    observation = env.reset(episode)
-    agent.act(observation)
-    spec = agent.map.spec
-    free = np.zeros(spec.shape, bool)
-    row, col = spec.to_cell(observation.pose.x, observation.pose.y)
+    agent, observation, free, row, col = after_the_first_frame(
+        use_look_around_views=False, prune_unreachable=prune_unreachable)
     free[row - 3:row + 4, col - 3:col + 4] = True
     trace, calls = StepTrace(), agent.vlm_calls
     target = agent.choose_exploration(observation, free, trace)
