@@ -192,7 +192,7 @@ class EffiNavAgent(ExploringAgent):
                     remaining.remove(chosen)
                     continue
             destination = destinations[chosen]
-            if destination is None:
+            if destination is None:  # only offered with prune_unreachable off
                 trace.event("no_path", f"region {chosen} has no reachable cell; dropping it")
                 remaining.remove(chosen)
                 continue
