@@ -34,6 +34,10 @@ CANDIDATE_COLOURS = [
     (230, 25, 75), (60, 180, 75), (255, 225, 25), (0, 130, 200), (245, 130, 48),
     (145, 30, 180), (70, 240, 240), (240, 50, 230), (210, 245, 60), (250, 190, 212),
 ]
+NOT_OFFERED = 255
+"""Class id of candidate regions dropped before asking: painted grey on ``camera/candidates``,
+so the overlay shows only what the VLM was offered in colour."""
+NOT_OFFERED_COLOUR = (160, 160, 160)
 JPEG_QUALITY = 80
 MAP_CLASSES = [(0, "unknown", (128, 128, 128)), (1, "explored", (200, 200, 200)),
                (2, "free", (245, 245, 245)), (3, "obstacle", (30, 30, 30)),
@@ -141,7 +145,8 @@ class EpisodeLogger:
         rec.log("camera/candidates", rr.AnnotationContext(
             [(0, "none", (0, 0, 0, 0))]
             + [(i, f"candidate {i}", CANDIDATE_COLOURS[(i - 1) % len(CANDIDATE_COLOURS)])
-               for i in range(1, 64)]), static=True)
+               for i in range(1, 64)]
+            + [(NOT_OFFERED, "not offered", NOT_OFFERED_COLOUR)]), static=True)
         if self.category_names:
             from effinav.sim.categories import category_color
 
@@ -207,12 +212,19 @@ class EpisodeLogger:
             self._last_reason = trace.reason
         candidates = trace.candidates
         self._log_or_clear("camera/candidates", None if candidates is None else
-                           rr.SegmentationImage(np.minimum(candidates, 255).astype(np.uint8)))
-        if candidates is not None and trace.candidate_centres:
-            rec.log("camera/candidates/labels", rr.Points2D(
-                np.asarray(trace.candidate_centres, dtype=np.float32),
-                labels=[str(i) for i in trace.candidate_ids],
-                class_ids=trace.candidate_ids, radii=4.0))
+                           rr.SegmentationImage(candidate_classes(candidates, trace)))
+        shown = candidates is not None
+        self._log_or_clear("camera/candidates/labels", rr.Points2D(
+            np.asarray(trace.candidate_centres, dtype=np.float32),
+            labels=[str(i) for i in trace.candidate_ids],
+            class_ids=trace.candidate_ids, radii=4.0,
+        ) if shown and trace.candidate_centres else None)
+        left_out = trace.not_offered
+        self._log_or_clear("camera/candidates/not_offered", rr.Points2D(
+            np.asarray([r.centre for r in left_out], dtype=np.float32),
+            labels=[f"{r.id} not offered: {r.why}" for r in left_out],
+            colors=[NOT_OFFERED_COLOUR] * len(left_out), radii=3.0,
+        ) if shown and left_out else None)
         self._log_or_clear("camera/detections", rr.Boxes2D(
             array=np.asarray([d.box for d in trace.detections], dtype=np.float32),
             array_format=rr.Box2DFormat.XYXY,
@@ -233,7 +245,7 @@ class EpisodeLogger:
             self._shown.add(path)
         elif path in self._shown:
             self.rec.log(path, rr.Clear(recursive=True))
-            self._shown.discard(path)
+            self._shown = {p for p in self._shown if p != path and not p.startswith(path + "/")}
 
     def _log_events(self, events: list[Event]) -> None:
         """Each event as a "[kind] message" line for people, and all of the step's events as
@@ -362,3 +374,12 @@ def step_events(trace: StepTrace | None, observation: Observation) -> list[Event
     if observation.collided and "collision" not in reported:
         events.append(Event("collision", "the last move was blocked"))
     return events
+
+
+def candidate_classes(candidates: np.ndarray, trace: StepTrace) -> np.ndarray:
+    """The candidate label image as uint8 classes: each region its number (capped below the
+    ``NOT_OFFERED`` class), and the regions dropped before asking ``NOT_OFFERED``."""
+    classes = np.minimum(candidates, NOT_OFFERED - 1).astype(np.uint8)
+    if trace.not_offered:
+        classes[np.isin(candidates, [r.id for r in trace.not_offered])] = NOT_OFFERED
+    return classes

@@ -81,6 +81,18 @@ class Detection:
 
 
 @dataclass
+class NotOffered:
+    """A candidate region dropped before the VLM was asked."""
+
+    id: int
+    why: str
+    """"explored" (history-aware pruning), "unreachable" (module c reaches none of its cells)
+    or "no map cell" (it projects onto nothing the map holds)."""
+    centre: tuple[float, float]
+    """(u, v) pixel of the region's visual centre, where its number would have been drawn."""
+
+
+@dataclass
 class StepTrace:
     """One step of an agent, for the debugger. Fields an agent does not use stay empty."""
 
@@ -92,8 +104,10 @@ class StepTrace:
     """int32 H x W: 0 where no candidate, k for candidate region k (numbered 1..K)."""
     candidate_ids: list[int] = field(default_factory=list)
     """The candidate numbers offered to the VLM (after pruning)."""
-    pruned_ids: list[int] = field(default_factory=list)
-    """Candidate numbers dropped before asking (already explored)."""
+    not_offered: list[NotOffered] = field(default_factory=list)
+    """The regions of the current view left out before asking, and why: the viewer marks
+    them on the camera image, so a region the VLM never saw is not mistaken for one it
+    turned down."""
     candidate_centres: list[tuple[float, float]] = field(default_factory=list)
     """(u, v) pixel where each offered candidate's number was drawn."""
     exchanges: list[Any] = field(default_factory=list)

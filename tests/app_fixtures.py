@@ -15,13 +15,16 @@ from app.blueprint import episode_blueprint
 from app.logger import EpisodeLogger
 from app.sinks import SinkOptions, open_recording
 from effinav.grid import GridSpec
-from effinav.trace import Detection, MapLayers, StepTrace
+from effinav.trace import Detection, MapLayers, NotOffered, StepTrace
 from effinav.types import Action, CameraIntrinsics, Observation, Pose
 from effinav.vlm.base import VQAExchange
 
 STEPS = 6
 DECISION_STEP = 2
-"""Module a chooses area 1 (or ``choice``), module b rejects it, the frontier takes over."""
+"""Module a chooses area 1 (or ``choice``), module b rejects it, the frontier takes over;
+region 2 is not offered (explored)."""
+LEFT_OUT_STEP = 3
+"""Its only region, region 1, is not offered: no reachable cell."""
 RETRY_STEP = 4
 """Module a's first summary is unparseable; the retry reads area 2."""
 COLLISION_STEP = 3
@@ -58,7 +61,9 @@ def trace_for(step: int, choice: int) -> tuple[Action, StepTrace]:
     if step == DECISION_STEP:
         trace.candidates = np.zeros((HEIGHT, WIDTH), np.int32)
         trace.candidates[:, 40:] = 1
+        trace.candidates[:, :10] = 2
         trace.candidate_ids, trace.candidate_centres = [1], [(52.0, 24.0)]
+        trace.not_offered = [NotOffered(2, "explored", (5.0, 24.0))]
         trace.exchanges = [
             VQAExchange("ego", "To find the bed, which area?", [numbered_image(step)],
                         raw_answer=f"Area {choice}.", parsed=choice, accepted=True,
@@ -69,6 +74,10 @@ def trace_for(step: int, choice: int) -> tuple[Action, StepTrace]:
         ]
         trace.event("all_rejected", "every candidate was rejected by the global check")
         trace.event("frontier_fallback", "driving to the nearest frontier", "INFO")
+    if step == LEFT_OUT_STEP:
+        trace.candidates = np.zeros((HEIGHT, WIDTH), np.int32)
+        trace.candidates[:, 40:] = 1
+        trace.not_offered = [NotOffered(1, "unreachable", (52.0, 24.0))]
     if step == RETRY_STEP:
         trace.exchanges = [VQAExchange(
             "ego", "To find the bed, which area?", [numbered_image(step)], raw_answer="Two.",

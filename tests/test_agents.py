@@ -172,9 +172,23 @@ def test_an_unreachable_region_is_not_offered_to_the_vlm():
     assert target is None and calls == 0 and not trace.exchanges
     assert trace.candidate_ids == [] and trace.reason == "no candidate region has a reachable cell"
     assert any(e.kind == "no_path" and "regions [1]" in e.message for e in trace.events)
+    assert [(r.id, r.why) for r in trace.not_offered] == [(1, "unreachable")]
     # The paper's order asks both modules about it first.
     target, calls, trace = first_decision_on_a_patch_of_floor(prune_unreachable=False)
     assert target is None and calls == 4 and trace.candidate_ids == [1]
+    assert trace.not_offered == []
+
+
+def test_a_region_inside_the_explored_area_is_marked_as_pruned():
+    agent, observation, free, row, col = after_the_first_frame(use_look_around_views=False)
+    agent.map._explored[:] = True  # as if the robot had swept the whole map already
+    trace, calls = StepTrace(), agent.vlm_calls
+    agent.choose_exploration(observation, free, trace)
+    assert agent.vlm_calls == calls and trace.candidate_ids == []
+    assert [(r.id, r.why) for r in trace.not_offered] == [(1, "explored")]
+    region = trace.candidates == 1
+    u, v = (int(round(c)) for c in trace.not_offered[0].centre)
+    assert region[v, u]
 
 
 def test_stop_is_the_last_action():

@@ -9,15 +9,23 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from app.cli import main
 from app.recording_reader import Recording
-from tests.app_fixtures import scripted_recording
+from tests.app_fixtures import (
+    DECISION_STEP,
+    HEIGHT,
+    LEFT_OUT_STEP,
+    WIDTH,
+    scripted_recording,
+)
 
 ARCHETYPES = {
     "camera/rgb": "EncodedImage", "camera/depth": "EncodedDepthImage",
     "camera/candidates": "SegmentationImage", "camera/candidates/labels": "Points2D",
+    "camera/candidates/not_offered": "Points2D",
     "camera/detections": "Boxes2D", "camera/goal_mask": "SegmentationImage",
     "vlm/ego/image": "EncodedImage", "vlm/ego/prompt": "TextDocument",
     "vlm/ego/answer": "TextDocument", "vlm/check/image": "EncodedImage",
@@ -79,3 +87,21 @@ def test_the_scripted_episode_writes_the_vlm_entities(tmp_path):
     recording = Recording(scripted_recording(tmp_path / "scripted.rrd"))
     check_archetypes(recording)
     assert set(ARCHETYPES) <= set(recording.entities())
+
+
+def test_regions_left_out_before_asking_are_grey_and_say_why(tmp_path):
+    recording = Recording(scripted_recording(tmp_path / "scripted.rrd"))
+
+    def at(entity, step):
+        return next(row for row in recording.rows(entity) if row.step == step)
+
+    classes = np.frombuffer(at("camera/candidates", DECISION_STEP).blob(
+        "SegmentationImage:buffer"), np.uint8).reshape(HEIGHT, WIDTH)
+    assert set(classes[0, :10]) == {255} and set(classes[0, 40:]) == {1}  # 2 grey, 1 offered
+    left_out = at("camera/candidates/not_offered", DECISION_STEP)
+    assert left_out.values("Points2D:labels") == ["2 not offered: explored"]
+    assert at("camera/candidates/labels", DECISION_STEP).values("Points2D:labels") == ["1"]
+    # Next step nothing is offered: the number "1" must not linger over the new image.
+    assert at("camera/candidates/labels", LEFT_OUT_STEP).first("Clear:is_recursive")
+    assert at("camera/candidates/not_offered", LEFT_OUT_STEP).values("Points2D:labels") == [
+        "1 not offered: unreachable"]

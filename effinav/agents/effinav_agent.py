@@ -31,11 +31,11 @@ import numpy as np
 from effinav.agents.exploring import AgentConfig, ExplorationTarget, ExploringAgent
 from effinav.config import AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, Bound
 from effinav.perception.candidate_views import DIRECTIONS, numbered_images, view_candidates
-from effinav.perception.candidates import prune_explored
+from effinav.perception.candidates import CandidateRegions, prune_explored
 from effinav.perception.check_image import render_check_image
 from effinav.planning.astar import distance_map
 from effinav.planning.freespace import snap_to_free
-from effinav.trace import StepTrace
+from effinav.trace import NotOffered, StepTrace
 from effinav.types import Action, Observation
 from effinav.vlm.true_frame_map import TrueFrameMap
 from effinav.vlm.vqa import ask_choice, ask_yes_no
@@ -133,30 +133,30 @@ class EffiNavAgent(ExploringAgent):
                        trace: StepTrace) -> ExplorationTarget | None:
         cfg = self.effinav
         frames = self.panorama(observation) if cfg.use_look_around_views else [observation]
-        views, projected, offered, dropped = [], {}, [], {}
+        views, projected, offered = [], {}, []
         for frame, direction in zip(frames, DIRECTIONS[: len(frames)], strict=True):
-            view, view_projected, view_offered, view_dropped = self._view_candidates(
+            view, view_projected, view_offered = self._view_candidates(
                 frame, direction, len(projected) + 1)
             views.append(view)
             projected.update(view_projected)
             offered += view_offered
-            dropped.update(view_dropped)
         ahead = views[0].regions
         trace.candidates = ahead.labels
-        trace.pruned_ids = sorted(i for i in dropped if i in ahead.ids)
         if not projected:
             trace.reason = "no far region in view"
             return None
-        if not offered:
-            trace.reason = "every candidate region lies inside the explored area"
-            return None
-        destinations = self.destinations(projected, offered, free, observation)
-        if cfg.prune_unreachable:
-            offered = self._drop_unreachable(offered, destinations, trace)
+        destinations, unreachable = {}, []
+        if offered:
+            destinations = self.destinations(projected, offered, free, observation)
+            if cfg.prune_unreachable:
+                unreachable = self._unreachable(offered, destinations, trace)
+                offered = [i for i in offered if i not in unreachable]
         trace.candidate_ids = [i for i in offered if i in ahead.ids]
         trace.candidate_centres = [c.centre for c in ahead.regions if c.id in offered]
+        trace.not_offered = not_offered(ahead, projected, offered, unreachable)
         if not offered:
-            trace.reason = "no candidate region has a reachable cell"
+            trace.reason = ("no candidate region has a reachable cell" if unreachable
+                            else "every candidate region lies inside the explored area")
             return None
         layers = self.map.layers()
         remaining = list(offered)
@@ -204,8 +204,8 @@ class EffiNavAgent(ExploringAgent):
         return None
 
     def _view_candidates(self, frame: Observation, direction: str, first: int):
-        """One view's regions numbered from ``first``, their projections, the ids offered
-        and the ids pruned. Each view tries ``depth_threshold`` then the nearer
+        """One view's regions numbered from ``first``, their projections and the ids offered
+        (those not pruned). Each view tries ``depth_threshold`` then the nearer
         ``fallback_thresholds`` until it has a region to offer: beside a view down a long
         hall, a doorway 3 m away in another direction is still a way on."""
         cfg = self.effinav
@@ -213,24 +213,22 @@ class EffiNavAgent(ExploringAgent):
             view, projected = view_candidates(frame, direction, threshold, self.map.spec,
                                               cfg.min_region_fraction, first)
             offered = [i for i in view.regions.ids if len(projected[i])]
-            dropped = {}
             if cfg.use_pruning:
-                kept, dropped = prune_explored(projected, self.map.explored, self.map.spec,
-                                               cfg.prune_margin)
+                kept, _ = prune_explored(projected, self.map.explored, self.map.spec,
+                                         cfg.prune_margin)
                 offered = [i for i in offered if i in kept]
             if offered:
                 break
-        return view, projected, offered, dropped
+        return view, projected, offered
 
     @staticmethod
-    def _drop_unreachable(offered: list[int], destinations: dict,
-                          trace: StepTrace) -> list[int]:
-        """The offered ids that module c can reach, with an event naming the others."""
+    def _unreachable(offered: list[int], destinations: dict, trace: StepTrace) -> list[int]:
+        """The offered ids module c cannot reach, with an event naming them."""
         unreachable = [i for i in offered if destinations[i] is None]
         if unreachable:
             trace.event("no_path", f"regions {unreachable} have no reachable cell; not "
                         "offering them")
-        return [i for i in offered if i not in unreachable]
+        return unreachable
 
     def destinations(self, projected: dict[int, np.ndarray], ids: list[int],
                      free: np.ndarray, observation: Observation) -> dict[int, np.ndarray | None]:
@@ -281,3 +279,18 @@ class EffiNavAgent(ExploringAgent):
                               map=layers, offered=list(offered), checking=checking,
                               more_views=[(v.observation, v.regions) for v in more],
                               true_map=self._true_frame_map.layers()))
+
+
+def not_offered(regions: CandidateRegions, projected: dict[int, np.ndarray],
+                offered: list[int], unreachable: list[int]) -> list[NotOffered]:
+    """Why each of ``regions`` outside ``offered`` was left out: no projection, no reachable
+    cell (``unreachable``), or else history-aware pruning, the only other rule that drops one."""
+    left_out = []
+    for region in regions.regions:
+        if region.id in offered:
+            continue
+        why = ("no map cell" if not len(projected[region.id])
+               else "unreachable" if region.id in unreachable else "explored")
+        u, v = region.centre
+        left_out.append(NotOffered(region.id, why, (float(u), float(v))))
+    return left_out
