@@ -20,6 +20,7 @@ import numpy as np
 import rerun as rr
 
 from effinav.grid import GridSpec
+from effinav.perception.candidate_views import DIRECTIONS
 from effinav.trace import Event, StepTrace
 from effinav.types import Action, Observation
 
@@ -38,6 +39,9 @@ NOT_OFFERED = 255
 """Class id of candidate regions dropped before asking: painted grey on ``camera/candidates``,
 so the overlay shows only what the VLM was offered in colour."""
 NOT_OFFERED_COLOUR = (160, 160, 160)
+CAMERA_VIEW = DIRECTIONS[0]
+"""The view whose regions ``camera/candidates`` shows; look-around views' regions left out
+go to ``agent/not_offered`` only."""
 JPEG_QUALITY = 80
 MAP_CLASSES = [(0, "unknown", (128, 128, 128)), (1, "explored", (200, 200, 200)),
                (2, "free", (245, 245, 245)), (3, "obstacle", (30, 30, 30)),
@@ -220,11 +224,16 @@ class EpisodeLogger:
             class_ids=trace.candidate_ids, radii=4.0,
         ) if shown and trace.candidate_centres else None)
         left_out = trace.not_offered
+        on_camera = [r for r in left_out if r.view == CAMERA_VIEW]
         self._log_or_clear("camera/candidates/not_offered", rr.Points2D(
-            np.asarray([r.centre for r in left_out], dtype=np.float32),
-            labels=[f"{r.id} not offered: {r.why}" for r in left_out],
-            colors=[NOT_OFFERED_COLOUR] * len(left_out), radii=3.0,
-        ) if shown and left_out else None)
+            np.asarray([r.centre for r in on_camera], dtype=np.float32),
+            labels=[f"{r.id} not offered: {r.why}" for r in on_camera],
+            class_ids=[r.id for r in on_camera],
+            colors=[NOT_OFFERED_COLOUR] * len(on_camera), radii=3.0,
+        ) if shown and on_camera else None)
+        self._log_or_clear("agent/not_offered", rr.DynamicArchetype("NotOffered", components={
+            "region": [r.id for r in left_out], "why": [r.why for r in left_out],
+            "view": [r.view for r in left_out]}) if left_out else None)
         self._log_or_clear("camera/detections", rr.Boxes2D(
             array=np.asarray([d.box for d in trace.detections], dtype=np.float32),
             array_format=rr.Box2DFormat.XYXY,

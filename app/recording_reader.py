@@ -224,6 +224,19 @@ def events(recording: Recording) -> list[dict]:
     return found
 
 
+def not_offered(recording: Recording) -> list[dict]:
+    """Every candidate region dropped before the VLM was asked, in step order: step, region
+    number, why (``explored``, ``unreachable``, ``no map cell``) and the view it lay in
+    (``ahead`` or a look-around direction). Explored pruning makes no event, and the camera
+    overlay shows the view ahead only, so this is where all of them can be read."""
+    found = []
+    for row in recording.rows("agent/not_offered"):
+        columns = [row.values(f"NotOffered:{name}") or [] for name in ("region", "why", "view")]
+        for region, why, view in zip(*columns, strict=True):
+            found.append({"step": row.step, "region": region, "why": why, "view": view})
+    return found
+
+
 def vlm_modules(recording: Recording) -> list[str]:
     """Modules that asked the VLM (``ego``, ``check``, ``detect`` ...)."""
     return sorted({e.split("/")[1] for e in recording.entities()

@@ -89,7 +89,11 @@ class NotOffered:
     """"explored" (history-aware pruning), "unreachable" (module c reaches none of its cells)
     or "no map cell" (it projects onto nothing the map holds)."""
     centre: tuple[float, float]
-    """(u, v) pixel of the region's visual centre, where its number would have been drawn."""
+    """(u, v) pixel of the region's visual centre in its view's image, where its number
+    would have been drawn."""
+    view: str
+    """The view the region lies in: "ahead" (the step's camera frame) or a look-around view's
+    direction ("to the left", ...); region numbers run on across a decision's views."""
 
 
 @dataclass

@@ -63,7 +63,8 @@ def trace_for(step: int, choice: int) -> tuple[Action, StepTrace]:
         trace.candidates[:, 40:] = 1
         trace.candidates[:, :10] = 2
         trace.candidate_ids, trace.candidate_centres = [1], [(52.0, 24.0)]
-        trace.not_offered = [NotOffered(2, "explored", (5.0, 24.0))]
+        trace.not_offered = [NotOffered(2, "explored", (5.0, 24.0), "ahead"),
+                             NotOffered(3, "no map cell", (20.0, 8.0), "to the left")]
         trace.exchanges = [
             VQAExchange("ego", "To find the bed, which area?", [numbered_image(step)],
                         raw_answer=f"Area {choice}.", parsed=choice, accepted=True,
@@ -77,7 +78,7 @@ def trace_for(step: int, choice: int) -> tuple[Action, StepTrace]:
     if step == LEFT_OUT_STEP:
         trace.candidates = np.zeros((HEIGHT, WIDTH), np.int32)
         trace.candidates[:, 40:] = 1
-        trace.not_offered = [NotOffered(1, "unreachable", (52.0, 24.0))]
+        trace.not_offered = [NotOffered(1, "unreachable", (52.0, 24.0), "ahead")]
     if step == RETRY_STEP:
         trace.exchanges = [VQAExchange(
             "ego", "To find the bed, which area?", [numbered_image(step)], raw_answer="Two.",

@@ -191,6 +191,33 @@ def test_a_region_inside_the_explored_area_is_marked_as_pruned():
     assert region[v, u]
 
 
+def test_regions_left_out_in_look_around_views_name_their_view():
+    """Region numbers run on across the four views; the camera image shows only those ahead,
+    so each left-out region says which view it lay in."""
+    house, episode = generated_episode(3)
+    agent = EffiNavAgent(oracle_for(house), GroundTruthDetector())
+    agent.reset("bed")
+    env = SimEnv(house)
+    observation = env.reset(episode)
+    for _ in range(20):  # the initial spin stores the other views
+        if len(agent.panorama(observation)) == 4:
+            break
+        action, _ = agent.act(observation)
+        observation = env.step(action)
+    assert len(agent.panorama(observation)) == 4
+    agent.map._explored[:] = True
+    trace = StepTrace()
+    agent.choose_exploration(observation, np.ones(agent.map.spec.shape, bool), trace)
+    left_out = trace.not_offered
+    assert {r.why for r in left_out} == {"explored"} and trace.candidate_ids == []
+    assert len({r.id for r in left_out}) == len(left_out)
+    assert {r.view for r in left_out} - {"ahead"}  # some lay in another view
+    for region in left_out:
+        if region.view == "ahead":
+            u, v = (int(round(c)) for c in region.centre)
+            assert trace.candidates[v, u] == region.id
+
+
 def test_stop_is_the_last_action():
     house, episode = generated_episode(4)
     traces = []

@@ -25,7 +25,7 @@ from tests.app_fixtures import (
 ARCHETYPES = {
     "camera/rgb": "EncodedImage", "camera/depth": "EncodedDepthImage",
     "camera/candidates": "SegmentationImage", "camera/candidates/labels": "Points2D",
-    "camera/candidates/not_offered": "Points2D",
+    "camera/candidates/not_offered": "Points2D", "agent/not_offered": "NotOffered",
     "camera/detections": "Boxes2D", "camera/goal_mask": "SegmentationImage",
     "vlm/ego/image": "EncodedImage", "vlm/ego/prompt": "TextDocument",
     "vlm/ego/answer": "TextDocument", "vlm/check/image": "EncodedImage",
@@ -99,7 +99,9 @@ def test_regions_left_out_before_asking_are_grey_and_say_why(tmp_path):
         "SegmentationImage:buffer"), np.uint8).reshape(HEIGHT, WIDTH)
     assert set(classes[0, :10]) == {255} and set(classes[0, 40:]) == {1}  # 2 grey, 1 offered
     left_out = at("camera/candidates/not_offered", DECISION_STEP)
-    assert left_out.values("Points2D:labels") == ["2 not offered: explored"]
+    assert left_out.values("Points2D:labels") == ["2 not offered: explored"]  # not 3: a view
+    # to the left is not this image; the structured list holds both
+    assert at("agent/not_offered", DECISION_STEP).values("NotOffered:region") == [2, 3]
     assert at("camera/candidates/labels", DECISION_STEP).values("Points2D:labels") == ["1"]
     # Next step nothing is offered: the number "1" must not linger over the new image.
     assert at("camera/candidates/labels", LEFT_OUT_STEP).first("Clear:is_recursive")

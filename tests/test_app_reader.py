@@ -19,6 +19,7 @@ from app.recording_reader import (
     camera_rgb,
     events,
     exchanges,
+    not_offered,
     outcome,
     vlm_images,
     whole_messages_end,
@@ -26,6 +27,7 @@ from app.recording_reader import (
 from tests.app_fixtures import (
     COLLISION_STEP,
     DECISION_STEP,
+    LEFT_OUT_STEP,
     RETRY_STEP,
     STEPS,
     numbered_image,
@@ -75,12 +77,29 @@ def test_images_are_the_ones_sent(recorded):
     assert np.abs(rgb.astype(int) - observation(DECISION_STEP).rgb).mean() < 4
 
 
+def test_regions_left_out_before_asking_read_back_with_their_reason(recorded):
+    assert not_offered(Recording(recorded)) == [
+        {"step": DECISION_STEP, "region": 2, "why": "explored", "view": "ahead"},
+        {"step": DECISION_STEP, "region": 3, "why": "no map cell", "view": "to the left"},
+        {"step": LEFT_OUT_STEP, "region": 1, "why": "unreachable", "view": "ahead"}]
+
+
 def test_inspect_json(recorded, capsys):
     assert main(["inspect", str(recorded), "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
-    assert {"exchanges", "anomalies", "outcome"} <= set(report)
+    assert {"exchanges", "anomalies", "not_offered", "outcome"} <= set(report)
     assert len(report["exchanges"]) == 3
+    assert len(report["not_offered"]) == 3
     assert report["outcome"]["steps"] == STEPS
+
+
+def test_inspect_lists_the_regions_never_offered_at_a_step(recorded, capsys):
+    """Explored pruning makes no event: without this line only the viewer would say it."""
+    assert main(["inspect", str(recorded), "--step", str(LEFT_OUT_STEP)]) == 0
+    out = capsys.readouterr().out
+    assert "regions not offered to the VLM: 1" in out
+    assert f"step {LEFT_OUT_STEP:4d} region   1 unreachable (view ahead)" in out
+    assert "explored" not in out  # region 2 was left out at another step
 
 
 def test_inspect_dump_writes_png(recorded, tmp_path, capsys):

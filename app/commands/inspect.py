@@ -1,7 +1,8 @@
 """``effinav inspect``: what a recording says happened, without opening the viewer.
 
 Every VLM exchange (step, module, answer, parsed value, accepted, retries, latency), every
-anomaly or notable event, and the episode outcome, read back from the .rrd itself. ``--step N
+anomaly or notable event, every candidate region dropped before the VLM was asked (and why),
+and the episode outcome, read back from the .rrd itself. ``--step N
 --dump DIR`` writes the exact images the VLM was sent at step N, and the camera frame, as PNG
 files, with that step's exchanges as JSON: enough to re-ask the question outside the agent.
 """
@@ -20,22 +21,26 @@ from app.recording_reader import (
     camera_rgb,
     events,
     exchanges,
+    not_offered,
     outcome,
     vlm_images,
 )
 
-SUMMARY_CONTENT = ["/vlm/**", "/events", "/episode/outcome", "/camera/rgb"]
+SUMMARY_CONTENT = ["/vlm/**", "/events", "/episode/outcome", "/camera/rgb",
+                   "/agent/not_offered"]
 """What a listing needs; depth, segmentation and map images stay on disk."""
 
 
 def register(sub) -> None:
     parser = add_parser(
-        sub, "inspect", "List a recording's VLM exchanges, anomalies and outcome.",
+        sub, "inspect",
+        "List a recording's VLM exchanges, anomalies, regions not offered and outcome.",
         "effinav inspect recordings/frontier-generated_3-0.rrd --step 12 --dump /tmp/step12",
     )
     parser.add_argument("recording", metavar="FILE.rrd", help="recording to read")
     parser.add_argument("--json", action="store_true",
-                        help='print {"exchanges": [...], "anomalies": [...], "outcome": {...}}')
+                        help='print {"exchanges": [...], "anomalies": [...], '
+                             '"not_offered": [...], "outcome": {...}}')
     parser.add_argument("--step", type=int, help="only this step")
     parser.add_argument("--dump", metavar="DIR",
                         help="with --step: write that step's VLM images and camera frame here")
@@ -58,17 +63,20 @@ def main(args) -> int:
 
 
 def summarise(recording: Recording, step: int | None = None) -> dict:
-    """The JSON report: exchanges, anomalies and outcome (filtered to ``step`` if given)."""
+    """The JSON report: exchanges, anomalies, regions not offered and outcome (filtered to
+    ``step`` if given)."""
     found = exchanges(recording)
     anomalies = events(recording)
+    left_out = not_offered(recording)
     if step is not None:
         _require_step(recording, step)
         found = [e for e in found if e["step"] == step]
         anomalies = [a for a in anomalies if a["step"] == step]
+        left_out = [r for r in left_out if r["step"] == step]
     return {
         "recording_id": recording.recording_id, "logged_steps": len(recording.steps()),
         "truncated": recording.truncated, "exchanges": found, "anomalies": anomalies,
-        "outcome": outcome(recording),
+        "not_offered": left_out, "outcome": outcome(recording),
     }
 
 
@@ -122,6 +130,9 @@ def print_report(report: dict) -> None:
     print(f"anomalies and events: {len(report['anomalies'])}")
     for a in report["anomalies"]:
         print(f"  step {a['step']:4d} {a['level']:5s} {a['kind']:18s} {a['message']}")
+    print(f"regions not offered to the VLM: {len(report['not_offered'])}")
+    for r in report["not_offered"]:
+        print(f"  step {r['step']:4d} region {r['region']:3d} {r['why']:11s} (view {r['view']})")
     for path in report.get("dumped", []):
         print(f"wrote {path}")
 

@@ -30,8 +30,13 @@ import numpy as np
 
 from effinav.agents.exploring import AgentConfig, ExplorationTarget, ExploringAgent
 from effinav.config import AT_LEAST_ONE, NON_NEGATIVE, POSITIVE, Bound
-from effinav.perception.candidate_views import DIRECTIONS, numbered_images, view_candidates
-from effinav.perception.candidates import CandidateRegions, prune_explored
+from effinav.perception.candidate_views import (
+    DIRECTIONS,
+    CandidateView,
+    numbered_images,
+    view_candidates,
+)
+from effinav.perception.candidates import prune_explored
 from effinav.perception.check_image import render_check_image
 from effinav.planning.astar import distance_map
 from effinav.planning.freespace import snap_to_free
@@ -153,7 +158,7 @@ class EffiNavAgent(ExploringAgent):
                 offered = [i for i in offered if i not in unreachable]
         trace.candidate_ids = [i for i in offered if i in ahead.ids]
         trace.candidate_centres = [c.centre for c in ahead.regions if c.id in offered]
-        trace.not_offered = not_offered(ahead, projected, offered, unreachable)
+        trace.not_offered = not_offered(views, projected, offered, unreachable)
         if not offered:
             trace.reason = ("no candidate region has a reachable cell" if unreachable
                             else "every candidate region lies inside the explored area")
@@ -281,16 +286,18 @@ class EffiNavAgent(ExploringAgent):
                               true_map=self._true_frame_map.layers()))
 
 
-def not_offered(regions: CandidateRegions, projected: dict[int, np.ndarray],
+def not_offered(views: list[CandidateView], projected: dict[int, np.ndarray],
                 offered: list[int], unreachable: list[int]) -> list[NotOffered]:
-    """Why each of ``regions`` outside ``offered`` was left out: no projection, no reachable
-    cell (``unreachable``), or else history-aware pruning, the only other rule that drops one."""
+    """Why each region of ``views`` outside ``offered`` was left out: no projection, no
+    reachable cell (``unreachable``), or else history-aware pruning, the only other rule that
+    drops one."""
     left_out = []
-    for region in regions.regions:
-        if region.id in offered:
-            continue
-        why = ("no map cell" if not len(projected[region.id])
-               else "unreachable" if region.id in unreachable else "explored")
-        u, v = region.centre
-        left_out.append(NotOffered(region.id, why, (float(u), float(v))))
+    for view in views:
+        for region in view.regions.regions:
+            if region.id in offered:
+                continue
+            why = ("no map cell" if not len(projected[region.id])
+                   else "unreachable" if region.id in unreachable else "explored")
+            u, v = region.centre
+            left_out.append(NotOffered(region.id, why, (float(u), float(v)), view.direction))
     return left_out
