@@ -143,14 +143,21 @@ def habitat_episode_setup(args: argparse.Namespace, config: RunConfig) -> Episod
 
 
 def _goals(args: argparse.Namespace) -> list[str]:
-    """--goals a,b,c (multi-goal) or --goal g, as vocabulary names (ValueError if unknown)."""
-    if getattr(args, "goals", None):
-        if args.goal:
+    """--goals a,b,c (multi-goal) or --goal g, as vocabulary names (ValueError if unknown).
+
+    An empty name is an error rather than the default or a skipped item: ``--goal "$GOAL"``
+    with the variable unset, or ``bed,,sofa``, is a mistake a silent "bed" would hide."""
+    goals = getattr(args, "goals", None)
+    if goals is not None:
+        if args.goal is not None:
             raise ValueError("give either --goal or --goals, not both")
-        names = [g.strip() for g in args.goals.split(",") if g.strip()]
-        if not names:
-            raise ValueError(f"--goals {args.goals!r} names no category")
+        names = [g.strip() for g in goals.split(",")]
+        if "" in names:
+            raise ValueError(f"--goals {goals!r} has an empty name (item {names.index('') + 1});"
+                             " give comma-separated categories, e.g. bed,toilet")
         return [canonical_category(g) for g in names]
+    if args.goal is not None and not args.goal.strip():
+        raise ValueError("--goal is empty; name a category, e.g. bed")
     return [canonical_category(args.goal or "bed")]
 
 

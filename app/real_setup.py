@@ -23,7 +23,7 @@ REAL_ENVS = ("kinect-playback",)
 
 def real_goal(text: str | None) -> str:
     """The vocabulary name where ``text`` is one ("couch" -> "sofa"), else the text itself."""
-    text = (text or "bed").strip()
+    text = ("bed" if text is None else text).strip()
     if not text:
         raise ValueError("--goal is empty")
     try:
@@ -70,9 +70,10 @@ def build_kinect_playback(args: argparse.Namespace, config: RunConfig) -> RealSe
 
     if not getattr(args, "recording", None):
         raise ValueError("--env kinect-playback needs --recording FILE.mkv")
-    if getattr(args, "goals", None):
+    if getattr(args, "goals", None) is not None:
         raise ValueError("--goals (multi-goal) is for simulated houses; give one --goal")
+    goal = real_goal(args.goal)  # before the clip is opened: a bad goal fails at once
     path = Path(args.recording)
     env = KinectPlaybackEnv(path, KinectConfig(), camera_height=args.camera_height)
-    episode = real_episode(f"kinect/{path.stem}", real_goal(args.goal))
+    episode = real_episode(f"kinect/{path.stem}", goal)
     return RealSetup(episode=episode, env=env, source=f"Kinect recording `{path.name}`")
