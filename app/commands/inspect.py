@@ -2,9 +2,9 @@
 
 Every VLM exchange (step, module, answer, parsed value, accepted, retries, latency), every
 anomaly or notable event, every candidate region dropped before the VLM was asked (and why),
-and the episode outcome, read back from the .rrd itself. ``--step N
---dump DIR`` writes the exact images the VLM was sent at step N, and the camera frame, as PNG
-files, with that step's exchanges as JSON: enough to re-ask the question outside the agent.
+and the episode outcome, read back from the .rrd itself. ``--step N --dump DIR`` writes the
+exact images the VLM was sent at step N, and the camera frame, as PNG files, with that step's
+exchanges as JSON: enough to re-ask the question outside the agent.
 """
 
 from __future__ import annotations
