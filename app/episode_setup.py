@@ -14,7 +14,7 @@ import argparse
 from dataclasses import dataclass
 from pathlib import Path
 
-from app.commands.common import int_at_least
+from app.commands.common import given_goal, int_at_least
 from effinav.envs.base import Env
 from effinav.envs.sim_env import SimEnv
 from effinav.episodes.maker import make_episodes
@@ -144,9 +144,7 @@ def habitat_episode_setup(args: argparse.Namespace, config: RunConfig) -> Episod
 
 def _goals(args: argparse.Namespace) -> list[str]:
     """--goals a,b,c (multi-goal) or --goal g, as vocabulary names (ValueError if unknown).
-
-    An empty name is an error rather than the default or a skipped item: ``--goal "$GOAL"``
-    with the variable unset, or ``bed,,sofa``, is a mistake a silent "bed" would hide."""
+    An empty name is an error, not a skipped item (``bed,,sofa``) or the default goal."""
     goals = getattr(args, "goals", None)
     if goals is not None:
         if args.goal is not None:
@@ -156,9 +154,7 @@ def _goals(args: argparse.Namespace) -> list[str]:
             raise ValueError(f"--goals {goals!r} has an empty name (item {names.index('') + 1});"
                              " give comma-separated categories, e.g. bed,toilet")
         return [canonical_category(g) for g in names]
-    if args.goal is not None and not args.goal.strip():
-        raise ValueError("--goal is empty; name a category, e.g. bed")
-    return [canonical_category(args.goal or "bed")]
+    return [canonical_category(given_goal(args.goal))]
 
 
 def chosen_env(args: argparse.Namespace) -> str:

@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from app.commands.common import given_goal
 from effinav.episodes.model import ObjectNavEpisode
 from effinav.settings import RunConfig
 from effinav.sim.categories import canonical_category
@@ -23,9 +24,7 @@ REAL_ENVS = ("kinect-playback",)
 
 def real_goal(text: str | None) -> str:
     """The vocabulary name where ``text`` is one ("couch" -> "sofa"), else the text itself."""
-    text = ("bed" if text is None else text).strip()
-    if not text:
-        raise ValueError("--goal is empty")
+    text = given_goal(text)
     try:
         return canonical_category(text)
     except ValueError:

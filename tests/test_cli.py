@@ -142,6 +142,8 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
     (["run", "--goals", ""], "--goals '' has an empty name (item 1)"),
     (["run", "--env", "kinect-playback", "--recording", "clip.mkv", "--goal", " "],
      "--goal is empty"),
+    (["live", "--robot", "none", "--agent", "frontier", "--goal", ""],  # before the camera
+     "--goal is empty"),
     (["run", "--set", "sim.nope=1"], "unknown config key 'sim.nope'"),
     (["run", "--set", "sim.width=0", "--max-steps", "2"], "width"),
     (["run", "--set", "agent.turn_deg=0", "--max-steps", "2"],  # was a ZeroDivisionError

@@ -6,6 +6,18 @@ import argparse
 import tempfile
 from pathlib import Path
 
+DEFAULT_GOAL = "bed"
+
+
+def given_goal(text: str | None) -> str:
+    """The ``--goal`` text, stripped; ``DEFAULT_GOAL`` when the flag was not given. Given but
+    empty is an error rather than the default: ``--goal "$GOAL"`` with the variable unset is
+    a mistake a silent "bed" would hide."""
+    text = DEFAULT_GOAL if text is None else text.strip()
+    if not text:
+        raise ValueError(f"--goal is empty; name a category, e.g. {DEFAULT_GOAL}")
+    return text
+
 
 def int_at_least(minimum: int):
     """An argparse ``type``: an integer no smaller than ``minimum``. A smaller one is

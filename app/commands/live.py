@@ -91,12 +91,13 @@ def main(args) -> int:
 
 
 def build_live_setup(args, control: Go2ControlConfig) -> RealSetup:
-    """Camera first (a missing recording or SDK fails before the robot is touched), then the
-    robot, driven with ``control`` (the run config's ``go2`` section); the camera is closed
-    again if the robot cannot connect."""
+    """The goal, then the camera (a missing recording or SDK fails before the robot is
+    touched), then the robot, driven with ``control`` (the run config's ``go2`` section); the
+    camera is closed again if the robot cannot connect."""
     from effinav.envs.robot_env import RobotEnv
     from effinav.robots.kinect_bridge import open_kinect
 
+    goal = real_goal(args.goal)  # an empty one fails before any device is opened
     camera = open_kinect(args.recording)
     robot = None
     try:
@@ -115,4 +116,4 @@ def build_live_setup(args, control: Go2ControlConfig) -> RealSetup:
     source += f", {'Go2 odometry' if robot else 'no robot'}"
     source += ", **motion allowed**" if args.allow_motion else ", dry run (no motion)"
     scene = "live/go2" if robot else "live/camera"
-    return RealSetup(episode=real_episode(scene, real_goal(args.goal)), env=env, source=source)
+    return RealSetup(episode=real_episode(scene, goal), env=env, source=source)
