@@ -109,9 +109,9 @@ class StepTrace:
     candidate_ids: list[int] = field(default_factory=list)
     """The candidate numbers offered to the VLM (after pruning)."""
     not_offered: list[NotOffered] = field(default_factory=list)
-    """The regions of the current view left out before asking, and why: the viewer marks
-    them on the camera image, so a region the VLM never saw is not mistaken for one it
-    turned down."""
+    """The regions left out before asking, of every view of the decision, and why: the
+    viewer marks those ahead on the camera image, so a region the VLM never saw is not
+    mistaken for one it turned down, and ``effinav inspect`` lists them all."""
     candidate_centres: list[tuple[float, float]] = field(default_factory=list)
     """(u, v) pixel where each offered candidate's number was drawn."""
     exchanges: list[Any] = field(default_factory=list)

@@ -128,15 +128,21 @@ def test_exhausted_replay_file_falls_back_and_the_run_goes_on(tmp_path):
     assert any(e.kind == "frontier_fallback" for e in events)
 
 
-def after_the_first_frame(**effinav_settings):
-    """An EffiNav agent in house 3 that has seen its first frame, the frame, and a planning
-    grid with no free cell yet (each test opens the patch of floor it needs)."""
+def agent_in_house_3(**effinav_settings):
+    """An EffiNav agent looking for the bed in house 3, its environment and first frame."""
     house, episode = generated_episode(3)
     agent = EffiNavAgent(oracle_for(house), GroundTruthDetector())
     for key, value in effinav_settings.items():
         setattr(agent.effinav, key, value)
     agent.reset("bed")
-    observation = SimEnv(house).reset(episode)
+    env = SimEnv(house)
+    return agent, env, env.reset(episode)
+
+
+def after_the_first_frame(**effinav_settings):
+    """An EffiNav agent in house 3 that has seen its first frame, the frame, and a planning
+    grid with no free cell yet (each test opens the patch of floor it needs)."""
+    agent, _, observation = agent_in_house_3(**effinav_settings)
     agent.act(observation)
     row, col = agent.map.spec.to_cell(observation.pose.x, observation.pose.y)
     return agent, observation, np.zeros(agent.map.spec.shape, bool), row, col
@@ -194,11 +200,7 @@ def test_a_region_inside_the_explored_area_is_marked_as_pruned():
 def test_regions_left_out_in_look_around_views_name_their_view():
     """Region numbers run on across the four views; the camera image shows only those ahead,
     so each left-out region says which view it lay in."""
-    house, episode = generated_episode(3)
-    agent = EffiNavAgent(oracle_for(house), GroundTruthDetector())
-    agent.reset("bed")
-    env = SimEnv(house)
-    observation = env.reset(episode)
+    agent, env, observation = agent_in_house_3()
     for _ in range(20):  # the initial spin stores the other views
         if len(agent.panorama(observation)) == 4:
             break
