@@ -48,7 +48,7 @@ def numbered_image(step: int) -> np.ndarray:
     return image
 
 
-def trace_for(step: int, choice: int) -> tuple[Action, StepTrace]:
+def trace_for(step: int, choice: int, left_out: bool = True) -> tuple[Action, StepTrace]:
     trace = StepTrace(mode="spin" if step < DECISION_STEP else "explore",
                       reason=f"scripted step {step}")
     spec = GridSpec(-1.0, -1.0, 0.1, 20, 30)
@@ -78,7 +78,8 @@ def trace_for(step: int, choice: int) -> tuple[Action, StepTrace]:
     if step == LEFT_OUT_STEP:
         trace.candidates = np.zeros((HEIGHT, WIDTH), np.int32)
         trace.candidates[:, 40:] = 1
-        trace.not_offered = [NotOffered(1, "unreachable", (52.0, 24.0), "ahead")]
+        if left_out:
+            trace.not_offered = [NotOffered(1, "unreachable", (52.0, 24.0), "ahead")]
     if step == RETRY_STEP:
         trace.exchanges = [VQAExchange(
             "ego", "To find the bed, which area?", [numbered_image(step)], raw_answer="Two.",
@@ -94,14 +95,15 @@ def trace_for(step: int, choice: int) -> tuple[Action, StepTrace]:
 
 
 def scripted_recording(path: Path, choice: int = 1, stop_reason: str = "agent_stop",
-                       goal: str = "bed") -> Path:
-    """Log the scripted episode to ``path``; ``choice`` is module a's pick at DECISION_STEP."""
+                       goal: str = "bed", left_out: bool = True) -> Path:
+    """Log the scripted episode to ``path``; ``choice`` is module a's pick at DECISION_STEP,
+    and ``left_out=False`` keeps LEFT_OUT_STEP's region 1 (the run is otherwise the same)."""
     stream = open_recording(f"scripted/choice{choice}/0", SinkOptions(out=path),
                             blueprint=episode_blueprint())
     logger = EpisodeLogger(stream)
     logger.log_static("# scripted episode", observation(0), {"goal": goal})
     for step in range(STEPS):
-        action, trace = trace_for(step, choice)
+        action, trace = trace_for(step, choice, left_out)
         logger.log_step(step, observation(step), action, trace,
                         metrics={"distance_to_goal": 3.0 - 0.25 * step})
     logger.log_outcome({"success": stop_reason == "agent_stop", "spl": 0.5, "steps": STEPS,

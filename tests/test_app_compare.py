@@ -9,7 +9,7 @@ import pytest
 from app.cli import main
 from app.commands.compare import compare
 from app.recording_reader import Recording, exchanges, outcome
-from tests.app_fixtures import DECISION_STEP, STEPS, scripted_recording
+from tests.app_fixtures import DECISION_STEP, LEFT_OUT_STEP, STEPS, scripted_recording
 
 
 @pytest.fixture(scope="module")
@@ -27,6 +27,17 @@ def test_first_divergence_is_the_vlm_choice(runs):
     assert summary["a"]["stop_reason"] == "agent_stop"
     assert summary["b"]["stop_reason"] == "max_steps"
     assert summary["a"]["steps"] == STEPS
+
+
+def test_runs_that_offer_different_regions_diverge_there(runs, tmp_path, capsys):
+    """Same actions and same VLM exchanges: only the regions left out before asking differ."""
+    offered = scripted_recording(tmp_path / "kept.rrd", choice=1, left_out=False)
+    divergence = compare(Recording(runs[0]), Recording(offered))["first_divergence"]
+    assert divergence == {"step": LEFT_OUT_STEP, "what": "not offered",
+                          "a": [[1, "unreachable", "ahead"]], "b": None}
+    assert main(["compare", str(runs[0]), str(offered)]) == 0
+    text = capsys.readouterr().out
+    assert f"First divergence at step {LEFT_OUT_STEP}** (not offered)" in text
 
 
 def test_a_run_compared_with_itself_never_diverges(runs):

@@ -4,8 +4,9 @@ Both recordings are re-logged chunk by chunk under ``a/`` and ``b/`` (Rerun's
 ``Chunk.with_entity_path``: rows, timelines and data untouched), so their ``step`` timelines
 line up and one scrub moves both; the split blueprint shows them next to each other with their
 curves overlaid. The summary says how each ended (outcome, steps, path length) and the first
-step where the decisions diverge: a different action, or a VLM exchange that chose otherwise.
-It is also logged, as markdown, at ``compare/summary``.
+step where the decisions diverge: a different set of regions left out before the VLM was
+asked, a VLM exchange that chose otherwise, or a different action. It is also logged, as
+markdown, at ``compare/summary``.
 """
 
 from __future__ import annotations
@@ -23,13 +24,14 @@ from app.recording_reader import (
     episode_info,
     exchanges,
     last_scalar,
+    not_offered,
     outcome,
 )
 from app.sinks import APPLICATION_ID, file_sink, safe_name
 
 SIDES = ("a", "b")
-SUMMARY_CONTENT = ["/agent/action", "/vlm/**", "/episode/outcome", "/episode/info",
-                   "/metrics/path_length"]
+SUMMARY_CONTENT = ["/agent/action", "/agent/not_offered", "/vlm/**", "/episode/outcome",
+                   "/episode/info", "/metrics/path_length"]
 """All a summary reads; only a side-by-side file needs every image of both runs."""
 SIDE_COLOURS = {"a": (31, 119, 180), "b": (255, 127, 14)}
 EPISODE_KEYS = ("scene_id", "episode_id", "goal")
@@ -87,10 +89,19 @@ def run_facts(recording: Recording) -> dict:
     }
 
 
+DECIDED = ("not offered", "vlm", "action")
+"""What a step decided, compared in this order: the regions dropped before the VLM was asked
+come first, since two runs that offer different regions can still ask and choose alike."""
+
+
 def decisions(recording: Recording) -> dict[int, dict]:
-    """step -> what was decided there: the action and each VLM exchange's verdict."""
+    """step -> what was decided there: the regions not offered to the VLM (region, why, view),
+    each VLM exchange's verdict and the action."""
     found: dict[int, dict] = {step: {"action": action}
                               for step, action in actions(recording).items()}
+    for left_out in not_offered(recording):
+        found.setdefault(left_out["step"], {}).setdefault("not offered", []).append(
+            [left_out["region"], left_out["why"], left_out["view"]])
     for exchange in exchanges(recording):
         verdict = {"module": exchange["module"], "parsed": exchange.get("parsed"),
                    "accepted": exchange.get("accepted")}
@@ -105,7 +116,7 @@ def first_divergence(a: Recording, b: Recording) -> dict | None:
         mine, theirs = left.get(step), right.get(step)
         if mine is None or theirs is None:
             return {"step": step, "what": "only one run got here", "a": mine, "b": theirs}
-        for what in ("vlm", "action"):
+        for what in DECIDED:
             if mine.get(what) != theirs.get(what):
                 return {"step": step, "what": what, "a": mine.get(what), "b": theirs.get(what)}
     return None
