@@ -8,7 +8,13 @@ from __future__ import annotations
 
 import argparse
 
-from app.commands.common import add_config_args, add_parser, int_at_least, resolve_run_config
+from app.commands.common import (
+    DEFAULT_GOAL,
+    add_config_args,
+    add_parser,
+    int_at_least,
+    resolve_run_config,
+)
 from app.commands.run import exit_code, run_from_args
 from app.sinks import add_sink_args
 
@@ -22,7 +28,7 @@ def register(sub) -> None:
     )
     parser.add_argument("--seed", type=int_at_least(0), default=3,
                         help="house and episode seed (default 3)")
-    parser.add_argument("--goal", default="bed", help="goal category (default bed)")
+    parser.add_argument("--goal", help=f"goal category (default {DEFAULT_GOAL})")
     parser.add_argument("--max-steps", type=int, default=300, help="step limit (default 300)")
     add_sink_args(parser)
     add_config_args(parser)

@@ -15,6 +15,7 @@ import sys
 
 from app.agent_setup import add_agent_args, build_agent, check_vlm_args
 from app.commands.common import (
+    DEFAULT_GOAL,
     add_config_args,
     add_parser,
     add_run_output_args,
@@ -40,7 +41,7 @@ def register(sub) -> None:
                         help="the RGB-D camera (default kinect)")
     parser.add_argument("--recording", metavar="FILE.mkv",
                         help="play this Kinect recording instead of the live camera")
-    parser.add_argument("--goal", default="bed", help="what to find, free text (default bed)")
+    parser.add_argument("--goal", help=f"what to find, free text (default {DEFAULT_GOAL})")
     parser.add_argument("--allow-motion", action="store_true",
                         help="let the robot move (default: a dry run that only perceives and "
                              "decides)")
