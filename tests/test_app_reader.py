@@ -100,6 +100,7 @@ def test_inspect_lists_the_regions_never_offered_at_a_step(recorded, capsys):
     assert "regions not offered to the VLM: 1" in out
     assert f"step {LEFT_OUT_STEP:4d} region   1 unreachable (view ahead)" in out
     assert "explored" not in out  # region 2 was left out at another step
+    assert "path 1.00 m, SPL 0.500" in out  # rounded for reading; --json keeps the value
 
 
 def test_inspect_dump_writes_png(recorded, tmp_path, capsys):

@@ -120,7 +120,8 @@ def print_report(report: dict) -> None:
     else:
         verdict = {True: "success", False: "failure", None: "unknown"}[result.get("success")]
         print(f"outcome: {verdict}, {result.get('stop_reason')}, {result.get('steps')} steps, "
-              f"path {result.get('path_length')} m, SPL {result.get('spl')}")
+              f"path {_rounded(result.get('path_length'), 2)} m, "
+              f"SPL {_rounded(result.get('spl'), 3)}")
     print(f"VLM exchanges: {len(report['exchanges'])}")
     for e in report["exchanges"]:
         answer = " ".join(str(e.get("raw_answer") or e.get("error") or "").split())
@@ -139,3 +140,9 @@ def print_report(report: dict) -> None:
 
 def _span(steps: list[int]) -> str:
     return f"{steps[0]}..{steps[-1]}" if steps else "none"
+
+
+def _rounded(value, digits: int) -> str:
+    """A number as people read it (SPL 0.153, not 0.15314534224043494); None as itself.
+    ``--json`` keeps the full value."""
+    return f"{value:.{digits}f}" if isinstance(value, float) else str(value)
