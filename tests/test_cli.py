@@ -44,6 +44,14 @@ def test_run_frontier_prints_one_line_json_summary(tmp_path):
     assert summary["success"] is True and 0 < summary["spl"] <= 1
 
 
+def test_run_without_json_ends_with_one_readable_line():
+    result = effinav("run", "--env", "sim", "--agent", "frontier", "--goal", "bed", "--seed", "7",
+                     "--max-steps", "3", "--no-save")
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip().splitlines()[-1] == (
+        "failure: 3 steps, SPL 0.000, no recording file")
+
+
 def test_run_effinav_multi_goal_adds_subtasks():
     result = effinav("run", "--env", "sim", "--agent", "effinav", "--vlm", "oracle",
                      "--goals", "bed,toilet,bed", "--seed", "2", "--json", "--no-save")

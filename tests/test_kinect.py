@@ -167,6 +167,11 @@ def test_run_kinect_playback_writes_recording_and_summary(recording, tmp_path):
     rec = Recording(out)
     assert {"camera/rgb", "camera/depth", "map/occupancy"} <= set(rec.entities())
     assert outcome(rec)["stop_reason"] == "env_end"
+    plain = effinav("run", "--env", "kinect-playback", "--recording", str(recording),
+                    "--agent", "frontier", "--no-save")
+    assert plain.returncode == 0, plain.stderr
+    assert plain.stdout.strip().splitlines()[-1] == (  # not "failure": nothing is known
+        "outcome unknown (no ground truth): 0 steps, SPL none, no recording file")
 
 
 def test_run_kinect_playback_refuses_the_oracle_for_decisions(recording, tmp_path):

@@ -19,6 +19,12 @@ def given_goal(text: str | None) -> str:
     return text
 
 
+def recording_text(path: str | None) -> str:
+    """Where the run's recording went, for the closing line: ``recording PATH``, or that no
+    file was written (``--no-save``, or only streamed to a viewer with --connect/--serve)."""
+    return f"recording {path}" if path else "no recording file"
+
+
 def int_at_least(minimum: int):
     """An argparse ``type``: an integer no smaller than ``minimum``. A smaller one is
     argparse's one-line usage error naming the flag, not a failure deep in a seeded

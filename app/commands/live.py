@@ -19,6 +19,7 @@ from app.commands.common import (
     add_config_args,
     add_parser,
     add_run_output_args,
+    recording_text,
     resolve_run_config,
 )
 from app.commands.run import exit_code, run_recorded
@@ -85,7 +86,7 @@ def main(args) -> int:
     else:
         print(f"{outcome.stop_reason}: {outcome.steps} steps "
               f"({'moved' if args.allow_motion else 'dry run, no motion'}), "
-              f"recording {outcome.recording}")
+              f"{recording_text(outcome.recording)}")
     if outcome.stop_reason == "interrupted":
         print("interrupted: the robot was stopped", file=sys.stderr)
     return exit_code(outcome)

@@ -13,6 +13,7 @@ from app.commands.common import (
     add_config_args,
     add_parser,
     add_run_output_args,
+    recording_text,
     resolve_run_config,
 )
 from app.episode_setup import add_episode_args, build_episode
@@ -37,14 +38,20 @@ def register(sub) -> None:
     parser.set_defaults(handler=main)
 
 
+VERDICTS = {True: "success", False: "failure", None: "outcome unknown (no ground truth)"}
+"""The one-line verdict; a Kinect playback has no goal position, so neither success nor
+failure is known there."""
+
+
 def main(args) -> int:
     config = resolve_run_config(args)
     outcome = run_from_args(args, config, run_name=args.agent)
     if args.json:
         print(json.dumps(outcome.as_json()))
     else:
-        print(f"{'success' if outcome.success else 'failure'}: {outcome.steps} steps, "
-              f"SPL {outcome.spl}, recording {outcome.recording}")
+        print(f"{VERDICTS[outcome.success]}: {outcome.steps} steps, SPL "
+              f"{'none' if outcome.spl is None else f'{outcome.spl:.3f}'}, "
+              f"{recording_text(outcome.recording)}")
     return exit_code(outcome)
 
 
