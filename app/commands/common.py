@@ -25,6 +25,12 @@ def recording_text(path: str | None) -> str:
     return f"recording {path}" if path else "no recording file"
 
 
+def rounded(value: float | None, digits: int) -> str:
+    """A number as people read it in a closing line (SPL 0.153, not 0.15314534224043494);
+    ``none`` for a value not known. ``--json`` output keeps the full values."""
+    return "none" if value is None else f"{value:.{digits}f}"
+
+
 def int_at_least(minimum: int):
     """An argparse ``type``: an integer no smaller than ``minimum``. A smaller one is
     argparse's one-line usage error naming the flag, not a failure deep in a seeded

@@ -15,7 +15,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from app.commands.common import add_parser, make_folder
+from app.commands.common import add_parser, make_folder, rounded
 from app.recording_reader import (
     Recording,
     camera_rgb,
@@ -120,8 +120,8 @@ def print_report(report: dict) -> None:
     else:
         verdict = {True: "success", False: "failure", None: "unknown"}[result.get("success")]
         print(f"outcome: {verdict}, {result.get('stop_reason')}, {result.get('steps')} steps, "
-              f"path {_rounded(result.get('path_length'), 2)} m, "
-              f"SPL {_rounded(result.get('spl'), 3)}")
+              f"path {rounded(result.get('path_length'), 2)} m, "
+              f"SPL {rounded(result.get('spl'), 3)}")
     print(f"VLM exchanges: {len(report['exchanges'])}")
     for e in report["exchanges"]:
         answer = " ".join(str(e.get("raw_answer") or e.get("error") or "").split())
@@ -141,8 +141,3 @@ def print_report(report: dict) -> None:
 def _span(steps: list[int]) -> str:
     return f"{steps[0]}..{steps[-1]}" if steps else "none"
 
-
-def _rounded(value, digits: int) -> str:
-    """A number as people read it (SPL 0.153, not 0.15314534224043494); None as itself.
-    ``--json`` keeps the full value."""
-    return f"{value:.{digits}f}" if isinstance(value, float) else str(value)

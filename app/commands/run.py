@@ -15,6 +15,7 @@ from app.commands.common import (
     add_run_output_args,
     recording_text,
     resolve_run_config,
+    rounded,
 )
 from app.episode_setup import add_episode_args, build_episode
 from app.logger import EpisodeLogger
@@ -49,9 +50,8 @@ def main(args) -> int:
     if args.json:
         print(json.dumps(outcome.as_json()))
     else:
-        print(f"{VERDICTS[outcome.success]}: {outcome.steps} steps, SPL "
-              f"{'none' if outcome.spl is None else f'{outcome.spl:.3f}'}, "
-              f"{recording_text(outcome.recording)}")
+        print(f"{VERDICTS[outcome.success]}: {outcome.steps} steps, "
+              f"SPL {rounded(outcome.spl, 3)}, {recording_text(outcome.recording)}")
     return exit_code(outcome)
 
 
