@@ -262,7 +262,7 @@ def _target(
     cells = [
         goal_cells(navgrid, [o.box.footprint()], success_distance) & reachable for o in objects
     ]
-    in_room = [c & _room_cells(navgrid, house, o) for o, c in zip(objects, cells, strict=True)]
+    in_room = [c & room_cells(navgrid, house, o) for o, c in zip(objects, cells, strict=True)]
     if visible is not None:
         seen = [visible(navgrid, o, r if r.any() else c)
                 for o, c, r in zip(objects, cells, in_room, strict=True)]
@@ -293,7 +293,7 @@ def _target(
                    np.argwhere(success))
 
 
-def _room_cells(navgrid: NavGrid, house: House, obj: HouseObject) -> np.ndarray:
+def room_cells(navgrid: NavGrid, house: House, obj: HouseObject) -> np.ndarray:
     """Cells of the room the object stands in (its room_id, else the room holding its centre;
     everywhere when it is in no room)."""
     room = house.room(obj.room_id)
