@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
+
 import pytest
 
-from effinav.episodes import GoalInstance, ObjectNavEpisode
+from effinav.episodes import GoalInstance, ObjectNavEpisode, write_episodes
 from effinav.episodes.behind_walls import shortest_paths
 from effinav.sim.navgrid import navigable_grid
 from effinav.sim.procthor import load_procthor_house
 from effinav.types import Pose
-from tests.conftest import shared_path
+from tests.conftest import PROJECT_ROOT, shared_path
 
 
 def episode_in(houses, assets, index: int, start: Pose, category: str, goal_id: int):
@@ -45,3 +49,27 @@ def test_an_episode_whose_goal_is_not_in_the_house_is_named(procthor):
     house, navgrid, episode = episode_in(*procthor, 19, Pose(9.525, 10.325, 1.24), "toaster", 999)
     with pytest.raises(ValueError, match="has no toaster instance the episode lists"):
         shortest_paths(house, navgrid, episode)
+
+
+def test_the_script_rescores_a_results_folder(procthor, tmp_path):
+    """Two episodes, one cut short behind a wall; a made-up run that drove 8 m in each."""
+    houses, assets = procthor
+    toilet = episode_in(houses, assets, 15, Pose(1.775, 1.625, 3.12), "toilet", 16)[2]
+    toaster = episode_in(houses, assets, 19, Pose(9.525, 10.325, 1.24), "toaster", 54)[2]
+    toaster.episode_id = "1"
+    write_episodes(tmp_path / "two.json.gz", [toilet, toaster])
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "results.jsonl").write_text("".join(
+        json.dumps({"episode_id": e, "success": True, "spl": spl, "path_length": 8.0}) + "\n"
+        for e, spl in (("0", 4.135 / 8), ("1", 6.81 / 8))))
+    result = subprocess.run(
+        [sys.executable, "scripts/behind-walls.py", str(tmp_path / "two.json.gz"),
+         "--houses", str(houses), "--assets", str(assets), "--results", str(run)],
+        cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.splitlines()
+    assert lines[0].startswith("2 episodes; L* ends behind a wall in 1 (in-room L* longer by")
+    expected = (7.42 + 6.81) / 16  # the in-room L* over the 8 m driven
+    assert lines[1].startswith(f"{run}: 2 episodes, SPL {(4.135 + 6.81) / 16:.3f} as run, ")
+    assert abs(float(lines[1].split(", ")[-1].split()[0]) - expected) < 0.005
