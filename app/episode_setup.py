@@ -115,7 +115,8 @@ def sim_env(house: House, config: RunConfig) -> SimEnv:
     """The built-in simulator for ``house``, once the agent's turn and step are its own."""
     require_matching_body(config, "sim")
     return SimEnv(house, config.sim, success_distance=config.episode.success_distance,
-                  success_needs_stop=config.episode.success_needs_stop)
+                  success_needs_stop=config.episode.success_needs_stop,
+                  success_in_room=config.episode.success_in_room)
 
 
 def stored_episode_setup(episode: ObjectNavEpisode, houses, assets,

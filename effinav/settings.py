@@ -29,6 +29,11 @@ class EpisodeConfig:
     episode the step limit ends also succeeds when the agent stands within
     ``success_distance`` (every number in the README was measured so); the Habitat backend
     always needs the STOP."""
+    success_in_room: bool = False
+    """Count only the part of that 1 m disk inside the goal's own room, for success and for
+    L*, in the built-in simulator. By default the disk reaches through walls (README, "L*
+    behind walls"), where Habitat's view points never lie; every number in the README was
+    measured with the default."""
 
     BOUNDS: ClassVar[dict[str, Bound]] = {"max_steps": AT_LEAST_ONE,
                                           "success_distance": POSITIVE}

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -73,3 +74,29 @@ def test_the_script_rescores_a_results_folder(procthor, tmp_path):
     expected = (7.42 + 6.81) / 16  # the in-room L* over the 8 m driven
     assert lines[1].startswith(f"{run}: 2 episodes, SPL {(4.135 + 6.81) / 16:.3f} as run, ")
     assert abs(float(lines[1].split(", ")[-1].split()[0]) - expected) < 0.005
+
+
+@pytest.fixture(scope="module")
+def toilet_house(procthor):
+    return episode_in(*procthor, 15, Pose(1.775, 1.625, 3.12), "toilet", 16)
+
+
+@pytest.mark.parametrize("in_room", [False, True])
+def test_the_simulator_can_keep_success_in_the_goals_room(toilet_house, in_room):
+    """``episode.success_in_room``: L* is the in-room one, and the bedroom spot 0.44 m from
+    the toilet through the wall (where episode 42's robot stood at step 62) is no success."""
+    from effinav.envs.sim_env import SimEnv
+
+    house, navgrid, episode = toilet_house
+    env = SimEnv(house, navgrid=navgrid, success_in_room=in_room)
+    env.reset(episode)
+    assert env.geodesic_distance() == pytest.approx(
+        shortest_paths(house, navgrid, episode)[int(in_room)])
+    behind = dataclasses.replace(episode, start_pose=Pose(3.56, 5.27, 1.57))
+    env.reset(behind)
+    assert env.is_success() is (not in_room)
+    if in_room:  # the way round through the bathroom door, not the straight way in
+        assert env.distance_to_goal() > 3.0
+    else:
+        assert env.distance_to_goal() == 0.0
+    env.close()

@@ -9,6 +9,7 @@ under the agent (None between rooms, e.g. inside a wall's doorway).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -17,7 +18,13 @@ from effinav.polygon import distance_to_polygon
 from effinav.sim.config import SimConfig
 from effinav.sim.house import House, HouseObject, Room
 from effinav.sim.kinematics import Kinematics
-from effinav.sim.navgrid import NavGrid, geodesic_distance_map, goal_cells, navigable_grid
+from effinav.sim.navgrid import (
+    NavGrid,
+    geodesic_distance_map,
+    goal_cells,
+    navigable_grid,
+    room_cells,
+)
 from effinav.sim.render import Renderer
 from effinav.sim.scene import build_scene
 from effinav.types import Action, Observation, Pose
@@ -52,7 +59,8 @@ class SimEnv(Env):
 
     ``navgrid`` defaults to the house's navigable grid at the config's resolution and body
     radius. ``success_distance`` (metres from a goal object's footprint) defines the success
-    region, as in effinav.settings.EpisodeConfig, and ``success_needs_stop`` whether the step
+    region, as in effinav.settings.EpisodeConfig; ``success_in_room`` keeps only its part in
+    the goal's own room, for success and L* alike; ``success_needs_stop`` says whether the step
     limit can end an episode in success (Env.success_needs_stop); ``step_seconds`` spaces the
     timestamps.
     """
@@ -60,7 +68,7 @@ class SimEnv(Env):
     def __init__(
         self, house: House, config: SimConfig | None = None, navgrid: NavGrid | None = None,
         success_distance: float = 1.0, step_seconds: float = 1.0,
-        success_needs_stop: bool = False,
+        success_needs_stop: bool = False, success_in_room: bool = False,
     ) -> None:
         self.house = house
         self.config = config or SimConfig()
@@ -71,6 +79,7 @@ class SimEnv(Env):
         self.navgrid = navgrid
         self.success_distance = success_distance
         self.success_needs_stop = success_needs_stop
+        self.success_in_room = success_in_room
         self.step_seconds = step_seconds
         self.renderer = Renderer(build_scene(house), self.config)
         self.kinematics = Kinematics.from_config(self.navgrid.free, self.navgrid.spec, self.config)
@@ -82,6 +91,7 @@ class SimEnv(Env):
         self.collisions = 0
         self._start: Pose | None = None
         self._distance_map: np.ndarray | None = None
+        self._regions: list[_SuccessRegion] | None = None
 
     def reset(self, episode) -> Observation:
         """Start ``episode``: a start pose (see :func:`start_pose_of`); an episode object's
@@ -105,6 +115,7 @@ class SimEnv(Env):
         self.goal_category = category
         self._start = self.kinematics.true_pose
         self._distance_map = None
+        self._regions = None
 
     def step(self, action: Action | str | int) -> Observation:
         if self._start is None:
@@ -142,13 +153,12 @@ class SimEnv(Env):
     def _beyond_success(self) -> float | None:
         """How far the agent's true position lies outside the success distance of the nearest
         goal object (<= 0: inside it); None without an episode or goal."""
-        goals = self._goal_objects()
-        if self._start is None or goals is None:
+        regions = self._success_regions()
+        if self._start is None or regions is None:
             return None
         xy = self.kinematics.true_pose.xy
-        nearest = min((float(distance_to_polygon(xy, o.box.footprint())) for o in goals),
-                      default=math.inf)
-        return nearest - self.success_distance
+        return min((region.beyond(xy, self.success_distance) for region in regions),
+                   default=math.inf)
 
     def _restart(self, pose: Pose) -> Observation:
         if not bool(self.navgrid.is_free(pose.x, pose.y)):
@@ -160,6 +170,7 @@ class SimEnv(Env):
         self.renderer.reseed(self.config.seed)
         self._start = pose
         self._distance_map = None
+        self._regions = None
         self.steps = 0
         self.path_length = 0.0
         self.collisions = 0
@@ -206,16 +217,53 @@ class SimEnv(Env):
                              f"{self.goal_category} instances of house {self.house.house_id!r}")
         return chosen
 
-    def _distance_from(self, pose: Pose) -> float | None:
-        """Geodesic distance to the goal's success region (computed once per episode)."""
+    def _success_regions(self) -> list[_SuccessRegion] | None:
+        """Each goal instance's success region (computed once per goal); None without a goal.
+        With ``success_in_room`` a region keeps only its part in the instance's room, unless
+        none of that part is free floor (then all of it counts, as the episode maker has it)."""
         goals = self._goal_objects()
         if goals is None:
             return None
+        if self._regions is None:
+            self._regions = []
+            for goal in goals:
+                footprint = goal.box.footprint()
+                cells = goal_cells(self.navgrid, [footprint], self.success_distance)
+                room = self.house.room_holding(goal) if self.success_in_room else None
+                inside = cells & room_cells(self.navgrid, self.house, goal) if room else cells
+                if not inside.any():
+                    room, inside = None, cells
+                self._regions.append(_SuccessRegion(footprint, room, inside))
+        return self._regions
+
+    def _distance_from(self, pose: Pose) -> float | None:
+        """Geodesic distance to the goal's success region (computed once per episode)."""
+        regions = self._success_regions()
+        if regions is None:
+            return None
         if self._distance_map is None:
-            footprints = [o.box.footprint() for o in goals]
-            mask = goal_cells(self.navgrid, footprints, self.success_distance)
+            mask = np.logical_or.reduce([region.cells for region in regions])
             self._distance_map = geodesic_distance_map(self.navgrid.free, self.navgrid.spec, mask)
         row, col = self.navgrid.spec.to_cell(pose.x, pose.y)
         if not self.navgrid.spec.contains(row, col):
             return math.inf
         return float(self._distance_map[row, col])
+
+
+@dataclass(frozen=True)
+class _SuccessRegion:
+    """Where stopping counts for one goal instance: within the success distance of its
+    footprint and, when ``room`` is set, inside that room's floor."""
+
+    footprint: np.ndarray
+    room: Room | None
+    cells: np.ndarray
+    """The same region on the navigation grid, for L*."""
+
+    def beyond(self, xy: np.ndarray, success_distance: float) -> float:
+        """How far ``xy`` lies outside the region (<= 0: inside): past the success distance,
+        or outside the room, whichever is farther."""
+        past = float(distance_to_polygon(xy, self.footprint)) - success_distance
+        if self.room is None:
+            return past
+        return max(past, float(distance_to_polygon(xy, self.room.polygon)))

@@ -16,10 +16,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from effinav.episodes.maker import room_cells
 from effinav.episodes.model import ObjectNavEpisode
 from effinav.sim.house import House
-from effinav.sim.navgrid import NavGrid, geodesic_distance, goal_cells
+from effinav.sim.navgrid import NavGrid, geodesic_distance, goal_cells, room_cells
 
 
 def shortest_paths(house: House, navgrid: NavGrid, episode: ObjectNavEpisode,

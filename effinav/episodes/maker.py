@@ -43,17 +43,16 @@ from effinav.episodes.model import GoalInstance, ObjectNavEpisode, ViewPoint
 from effinav.episodes.scenes import generated_scene_id, procthor_scene_id
 from effinav.episodes.straightness import keep_probability
 from effinav.episodes.visibility import HouseRenders, StartSpinCheck, VisibilityCheck
-from effinav.polygon import distance_to_polygon
 from effinav.sim.categories import GENERIC_CATEGORY, canonical_category
 from effinav.sim.house import House, HouseObject
 from effinav.sim.navgrid import (
     GoalField,
     NavGrid,
-    cells_within,
     goal_cells,
     goal_field,
     largest_component,
     navigable_grid,
+    room_cells,
 )
 from effinav.sim.taut_path import taut_length
 from effinav.types import Pose
@@ -291,18 +290,6 @@ def _target(
     ]
     return _Target(category, objects, goals, cells, starts, field,
                    np.argwhere(success))
-
-
-def room_cells(navgrid: NavGrid, house: House, obj: HouseObject) -> np.ndarray:
-    """Cells of the room the object stands in (its room_id, else the room holding its centre;
-    everywhere when it is in no room)."""
-    room = house.room(obj.room_id)
-    if room is None:
-        centre = obj.box.center[:2]
-        room = next((r for r in house.rooms if distance_to_polygon(centre, r.polygon) == 0), None)
-    if room is None:
-        return np.ones(navgrid.spec.shape, dtype=bool)
-    return cells_within(navgrid.spec, room.polygon)
 
 
 def _view_points(

@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from effinav.polygon import distance_to_polygon
+
 
 @dataclass(frozen=True)
 class Box:
@@ -103,3 +105,13 @@ class House:
             if r.room_id == room_id:
                 return r
         return None
+
+    def room_holding(self, obj: HouseObject) -> Room | None:
+        """The room ``obj`` stands in: its ``room_id``'s, else the room whose floor holds its
+        centre; None when it stands in no room."""
+        room = self.room(obj.room_id)
+        if room is None:
+            centre = obj.box.center[:2]
+            room = next((r for r in self.rooms if distance_to_polygon(centre, r.polygon) == 0),
+                        None)
+        return room

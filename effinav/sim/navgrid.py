@@ -28,7 +28,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from effinav.grid import GridSpec
 from effinav.polygon import distance_to_polygon
-from effinav.sim.house import House
+from effinav.sim.house import House, HouseObject
 
 _OVERLAP = 0.499
 """Obstacle margin in cells: just under half, so that touching a cell edge is not overlap."""
@@ -184,6 +184,15 @@ def goal_cells(
     for footprint in footprints:
         mask |= cells_within(navgrid.spec, footprint, success_distance)
     return mask & navgrid.free
+
+
+def room_cells(navgrid: NavGrid, house: House, obj: HouseObject) -> np.ndarray:
+    """Cells of the room the object stands in (its room_id, else the room holding its centre;
+    everywhere when it is in no room)."""
+    room = house.room_holding(obj)
+    if room is None:
+        return np.ones(navgrid.spec.shape, dtype=bool)
+    return cells_within(navgrid.spec, room.polygon)
 
 
 def cells_within(spec: GridSpec, polygon, distance: float = 0.0) -> np.ndarray:
