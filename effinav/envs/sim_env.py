@@ -22,8 +22,8 @@ from effinav.sim.navgrid import (
     NavGrid,
     geodesic_distance_map,
     goal_cells,
+    in_room_goal_cells,
     navigable_grid,
-    room_cells,
 )
 from effinav.sim.render import Renderer
 from effinav.sim.scene import build_scene
@@ -151,8 +151,8 @@ class SimEnv(Env):
         return None if beyond is None else beyond <= 0.0
 
     def _beyond_success(self) -> float | None:
-        """How far the agent's true position lies outside the success distance of the nearest
-        goal object (<= 0: inside it); None without an episode or goal."""
+        """How far the agent's true position lies outside the nearest goal's success region
+        (<= 0: inside it); None without an episode or goal."""
         regions = self._success_regions()
         if self._start is None or regions is None:
             return None
@@ -227,13 +227,14 @@ class SimEnv(Env):
         if self._regions is None:
             self._regions = []
             for goal in goals:
-                footprint = goal.box.footprint()
-                cells = goal_cells(self.navgrid, [footprint], self.success_distance)
-                room = self.house.room_holding(goal) if self.success_in_room else None
-                inside = cells & room_cells(self.navgrid, self.house, goal) if room else cells
-                if not inside.any():
-                    room, inside = None, cells
-                self._regions.append(_SuccessRegion(footprint, room, inside))
+                if self.success_in_room:
+                    cells, room = in_room_goal_cells(self.navgrid, self.house, goal,
+                                                     self.success_distance)
+                else:
+                    cells = goal_cells(self.navgrid, [goal.box.footprint()],
+                                       self.success_distance)
+                    room = None
+                self._regions.append(_SuccessRegion(goal.box.footprint(), room, cells))
         return self._regions
 
     def _distance_from(self, pose: Pose) -> float | None:
@@ -242,7 +243,9 @@ class SimEnv(Env):
         if regions is None:
             return None
         if self._distance_map is None:
-            mask = np.logical_or.reduce([region.cells for region in regions])
+            mask = np.zeros(self.navgrid.spec.shape, dtype=bool)
+            for region in regions:
+                mask |= region.cells
             self._distance_map = geodesic_distance_map(self.navgrid.free, self.navgrid.spec, mask)
         row, col = self.navgrid.spec.to_cell(pose.x, pose.y)
         if not self.navgrid.spec.contains(row, col):

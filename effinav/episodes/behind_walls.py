@@ -18,24 +18,22 @@ import numpy as np
 
 from effinav.episodes.model import ObjectNavEpisode
 from effinav.sim.house import House
-from effinav.sim.navgrid import NavGrid, geodesic_distance, goal_cells, room_cells
+from effinav.sim.navgrid import NavGrid, geodesic_distance, goal_cells, in_room_goal_cells
 
 
 def shortest_paths(house: House, navgrid: NavGrid, episode: ObjectNavEpisode,
                    success_distance: float = 1.0) -> tuple[float, float]:
-    """(L* as measured, L* into the goals' own rooms) in metres for ``episode`` in ``house``;
-    the second is ``inf`` when no goal's room holds a reachable success cell. The goals are
-    those the episode lists, else every instance of its category, as the simulator counts
-    them."""
+    """(L* as measured, L* into the goals' own rooms) in metres for ``episode`` in ``house``,
+    as the simulator measures them without and with ``episode.success_in_room``. The goals are
+    those the episode lists, else every instance of its category."""
     listed = {goal.object_id for goal in episode.goals}
     goals = [o for o in house.objects_of(episode.object_category)
              if not listed or o.instance_id in listed]
     if not goals:
         raise ValueError(f"episode {episode.episode_id}: house {house.house_id!r} has no "
                          f"{episode.object_category} instance the episode lists")
-    regions = [goal_cells(navgrid, [o.box.footprint()], success_distance) for o in goals]
-    in_rooms = [cells & room_cells(navgrid, house, o)
-                for o, cells in zip(goals, regions, strict=True)]
     start = episode.start_pose.xy
-    return (geodesic_distance(navgrid, start, np.logical_or.reduce(regions)),
-            geodesic_distance(navgrid, start, np.logical_or.reduce(in_rooms)))
+    regions = goal_cells(navgrid, [o.box.footprint() for o in goals], success_distance)
+    in_rooms = np.logical_or.reduce(
+        [in_room_goal_cells(navgrid, house, o, success_distance)[0] for o in goals])
+    return geodesic_distance(navgrid, start, regions), geodesic_distance(navgrid, start, in_rooms)

@@ -28,7 +28,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from effinav.grid import GridSpec
 from effinav.polygon import distance_to_polygon
-from effinav.sim.house import House, HouseObject
+from effinav.sim.house import House, HouseObject, Room
 
 _OVERLAP = 0.499
 """Obstacle margin in cells: just under half, so that touching a cell edge is not overlap."""
@@ -184,6 +184,17 @@ def goal_cells(
     for footprint in footprints:
         mask |= cells_within(navgrid.spec, footprint, success_distance)
     return mask & navgrid.free
+
+
+def in_room_goal_cells(navgrid: NavGrid, house: House, obj: HouseObject,
+                       success_distance: float = 1.0) -> tuple[np.ndarray, Room | None]:
+    """The part of ``obj``'s success region (:func:`goal_cells`) inside the room it stands
+    in, and that room. The whole region and None when it stands in no room, or when none of
+    that part is free floor: then, as the episode maker has it, all of it counts."""
+    cells = goal_cells(navgrid, [obj.box.footprint()], success_distance)
+    room = house.room_holding(obj)
+    inside = cells & cells_within(navgrid.spec, room.polygon) if room is not None else cells
+    return (inside, room) if room is not None and inside.any() else (cells, None)
 
 
 def room_cells(navgrid: NavGrid, house: House, obj: HouseObject) -> np.ndarray:
