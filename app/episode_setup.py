@@ -133,6 +133,9 @@ def habitat_episode_setup(args: argparse.Namespace, config: RunConfig) -> Episod
     without habitat-sim too."""
     if not args.episodes or not args.scenes_dir:
         raise ValueError("--env habitat needs --episodes FILE and --scenes-dir DIR")
+    if config.episode.success_in_room:
+        raise ValueError("episode.success_in_room is the built-in simulator's rule; the Habitat "
+                         "backend scores with habitat-lab's own view points")
     from effinav.envs.habitat_env import HabitatConfig, HabitatEnv, scene_paths
 
     episode = _stored_episode(args)

@@ -182,6 +182,10 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
     (["eval", "--episodes", str(shared_path("habitat", "objectnav_hm3d_v2_val_mini",
                                              "val_mini.json.gz")), "--out", "README.md"],
      "--out readme.md: cannot make that folder (file exists)"),
+    (["run", "--env", "habitat", "--episodes", str(shared_path(
+        "habitat", "objectnav_hm3d_v2_val_mini", "val_mini.json.gz")), "--scenes-dir", ".",
+      "--set", "episode.success_in_room=true"],
+     "episode.success_in_room is the built-in simulator's rule"),
     (["run", "--env", "sim", "--houses", "h.jsonl.gz", "--max-steps", "2"],
      "--houses loads a procthor house, which --env sim does not"),
     (["run", "--env", "sim", "--recording", "clip.mkv", "--max-steps", "2"],
