@@ -30,10 +30,10 @@ class EpisodeConfig:
     ``success_distance`` (every number in the README was measured so); the Habitat backend
     always needs the STOP."""
     success_in_room: bool = False
-    """Count only the part of that 1 m disk inside the goal's own room, for success and for
-    L*, in the built-in simulator. By default the disk reaches through walls (README, "L*
-    behind walls"), where Habitat's view points never lie; every number in the README was
-    measured with the default."""
+    """Count only the part of the success disk (``success_distance`` of a goal's footprint)
+    inside the goal's own room, for success and for L*, in the built-in simulator. By default
+    the disk reaches through walls (README, "L* behind walls"), where Habitat's view points
+    never lie; the README's numbers were measured with the default unless a row says so."""
 
     BOUNDS: ClassVar[dict[str, Bound]] = {"max_steps": AT_LEAST_ONE,
                                           "success_distance": POSITIVE}
