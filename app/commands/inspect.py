@@ -140,4 +140,3 @@ def print_report(report: dict) -> None:
 
 def _span(steps: list[int]) -> str:
     return f"{steps[0]}..{steps[-1]}" if steps else "none"
-

@@ -227,14 +227,13 @@ class SimEnv(Env):
         if self._regions is None:
             self._regions = []
             for goal in goals:
+                footprint = goal.box.footprint()
                 if self.success_in_room:
                     cells, room = in_room_goal_cells(self.navgrid, self.house, goal,
                                                      self.success_distance)
                 else:
-                    cells = goal_cells(self.navgrid, [goal.box.footprint()],
-                                       self.success_distance)
-                    room = None
-                self._regions.append(_SuccessRegion(goal.box.footprint(), room, cells))
+                    cells, room = goal_cells(self.navgrid, [footprint], self.success_distance), None
+                self._regions.append(_SuccessRegion(footprint, room, cells))
         return self._regions
 
     def _distance_from(self, pose: Pose) -> float | None:
