@@ -29,6 +29,7 @@ EVENT_KINDS = (
     "memory_hit",
     "stop_relaxed",
     "stop_short",
+    "wall_between",
     "interrupted",
 )
 """The anomaly and state-change kinds an agent may report; `effinav inspect` lists them."""

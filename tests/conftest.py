@@ -22,3 +22,10 @@ def shared_path(*parts: str) -> Path:
 @pytest.fixture
 def shared_data():
     return shared_path
+
+
+@pytest.fixture(scope="session")
+def procthor_train():
+    """(houses, asset database) paths of the real ProcTHOR training houses."""
+    return (shared_path("procthor", "houses-train.jsonl.gz"),
+            shared_path("procthor", "asset-database.json"))

@@ -14,7 +14,12 @@ from effinav.episodes.behind_walls import shortest_paths
 from effinav.sim.navgrid import navigable_grid
 from effinav.sim.procthor import load_procthor_house
 from effinav.types import Pose
-from tests.conftest import PROJECT_ROOT, shared_path
+from tests.conftest import PROJECT_ROOT
+
+TOILET = (15, Pose(1.775, 1.625, 3.12), "toilet", 16)
+"""Episode 42 of the fourth 4 m draw: house, start, goal category, goal instance."""
+TOASTER = (19, Pose(9.525, 10.325, 1.24), "toaster", 54)
+"""Episode 54 of the fifth 4 m draw."""
 
 
 def episode_in(houses, assets, index: int, start: Pose, category: str, goal_id: int):
@@ -24,39 +29,33 @@ def episode_in(houses, assets, index: int, start: Pose, category: str, goal_id: 
     return house, navigable_grid(house), episode
 
 
-@pytest.fixture(scope="module")
-def procthor():
-    return (shared_path("procthor", "houses-train.jsonl.gz"),
-            shared_path("procthor", "asset-database.json"))
-
-
-def test_a_toilet_beside_a_bedroom_wall_is_nearer_through_the_wall(procthor):
+def test_a_toilet_beside_a_bedroom_wall_is_nearer_through_the_wall(procthor_train):
     """Episode 42 of the fourth 4 m draw: the maker measured L* 4.13 m, to bedroom cells
     within 1 m of the toilet through the bathroom wall; the way into the bathroom is 7.4 m."""
-    house, navgrid, episode = episode_in(*procthor, 15, Pose(1.775, 1.625, 3.12), "toilet", 16)
+    house, navgrid, episode = episode_in(*procthor_train, *TOILET)
     measured, in_room = shortest_paths(house, navgrid, episode)
     assert measured == pytest.approx(4.135, abs=0.01)  # what the episode file records
     assert in_room == pytest.approx(7.42, abs=0.05)
 
 
-def test_a_toaster_in_open_reach_is_the_same_either_way(procthor):
+def test_a_toaster_in_open_reach_is_the_same_either_way(procthor_train):
     """Episode 54 of the fifth draw: the nearest success cell is in the toaster's own room."""
-    house, navgrid, episode = episode_in(*procthor, 19, Pose(9.525, 10.325, 1.24), "toaster", 54)
+    house, navgrid, episode = episode_in(*procthor_train, *TOASTER)
     measured, in_room = shortest_paths(house, navgrid, episode)
     assert measured == pytest.approx(6.81, abs=0.01) and in_room == measured
 
 
-def test_an_episode_whose_goal_is_not_in_the_house_is_named(procthor):
-    house, navgrid, episode = episode_in(*procthor, 19, Pose(9.525, 10.325, 1.24), "toaster", 999)
+def test_an_episode_whose_goal_is_not_in_the_house_is_named(procthor_train):
+    house, navgrid, episode = episode_in(*procthor_train, *TOASTER[:3], 999)
     with pytest.raises(ValueError, match="has no toaster instance the episode lists"):
         shortest_paths(house, navgrid, episode)
 
 
-def test_the_script_rescores_a_results_folder(procthor, tmp_path):
+def test_the_script_rescores_a_results_folder(procthor_train, tmp_path):
     """Two episodes, one cut short behind a wall; a made-up run that drove 8 m in each."""
-    houses, assets = procthor
-    toilet = episode_in(houses, assets, 15, Pose(1.775, 1.625, 3.12), "toilet", 16)[2]
-    toaster = episode_in(houses, assets, 19, Pose(9.525, 10.325, 1.24), "toaster", 54)[2]
+    houses, assets = procthor_train
+    toilet = episode_in(houses, assets, *TOILET)[2]
+    toaster = episode_in(houses, assets, *TOASTER)[2]
     toaster.episode_id = "1"
     write_episodes(tmp_path / "two.json.gz", [toilet, toaster])
     run = tmp_path / "run"
@@ -77,8 +76,8 @@ def test_the_script_rescores_a_results_folder(procthor, tmp_path):
 
 
 @pytest.fixture(scope="module")
-def toilet_house(procthor):
-    return episode_in(*procthor, 15, Pose(1.775, 1.625, 3.12), "toilet", 16)
+def toilet_house(procthor_train):
+    return episode_in(*procthor_train, *TOILET)
 
 
 @pytest.mark.parametrize("in_room", [False, True])

@@ -69,6 +69,9 @@ def test_nan_is_outside_every_bound():
     (["sim.depth_min=6"], "'sim.depth_min' must be below depth_max = 5, got 6"),
     (["agent.map.obstacle_min_height=1.5"],
      "'agent.map.obstacle_min_height' must be below obstacle_max_height = 1.5, got 1.5"),
+    (["agent.map.wall_min_height=1.5"],
+     "'agent.map.wall_min_height' must lie in the obstacle band, from obstacle_min_height = "
+     "0.1 up to below obstacle_max_height = 1.5, got 1.5"),
     (["go2.max_linear_speed=0.04"],
      "'go2.min_linear_speed' must be at most max_linear_speed = 0.04, got 0.05"),
     (["agent.turn_deg=15"],  # the default 12 turns would spin half a circle

@@ -79,6 +79,12 @@ class AgentConfig:
     round the bed, through unexplored space. 0 would always take the further stop; a large
     value turns the rule off (the relaxed stop then comes only when nothing within
     ``reach_distance`` is reachable)."""
+    stop_in_sight: bool = False
+    """Stop only on the goal's side of the map's walls (``map.wall_min_height``): within the
+    stop distance counts only where a way round walls, over tables and beds, is that short
+    too. Off, the stop distance is a straight line, and can end behind the wall of the
+    goal's room, where Habitat would score a failure (``episode.success_in_room``). Off by
+    default because every table of the README was measured without it."""
     redetect_every: int = 5
     """While approaching a found goal, re-run the detector every this many steps."""
     redecide_every: int = 20
@@ -199,7 +205,8 @@ class ExploringAgent(Agent):
         follower = FollowerConfig(turn_deg=cfg.turn_deg, forward_step=cfg.forward_step)
         radius = cfg.body_radius + cfg.clearance
         self.explorer = Navigator(radius, follower, cfg.replan_every)
-        self.approacher = Navigator(radius, follower, cfg.replan_every)
+        self.approacher = Navigator(radius, follower, cfg.replan_every,
+                                    in_sight=cfg.stop_in_sight)
         self.start_spin(cfg.spin_turns if self.map is None else 0)
         self.goal_xy: np.ndarray | None = None
         self.from_memory = False
@@ -338,6 +345,8 @@ class ExploringAgent(Agent):
         # The reach whose target mask (Navigator.target_mask) just includes each cell.
         reach_for = (np.ceil(cells_away) + 0.5 + 1e-6) * spec.resolution
         options = reachable & (reach_for <= cfg.stop_distance_max)
+        if nav.in_sight:  # a stop behind a wall is no option
+            options &= nav.sight_steps(self.map, cfg.stop_distance_max) <= np.ceil(cells_away)
         options &= drive <= near - cfg.stop_detour
         reach = cfg.reach_distance
         if options.any():

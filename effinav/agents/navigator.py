@@ -9,6 +9,12 @@ the 0.75 m stop threshold), so the replanning rules live in one place:
   keeps growing), and after the follower's stuck recovery;
 * replan at once when a newly seen obstacle cuts the remaining path;
 * "no path" is reported, never raised: the caller picks another target.
+
+Within ``reach`` is a straight-line distance on the map, and 0.75 m from a toilet can be on the
+far side of the bathroom wall. A navigator made with ``in_sight=True`` (the goal approach under
+``agent.stop_in_sight``) also asks that no wall of the map (:attr:`TopDownMap.walls`) stands
+between: a cell counts only if a way from the target to it, round walls but over tables and
+beds, is within ``reach`` as well.
 """
 
 from __future__ import annotations
@@ -25,6 +31,12 @@ from effinav.trace import StepTrace
 from effinav.types import Action, Pose
 
 
+def reach_cells(reach: float, resolution: float) -> int:
+    """How many cells out a target's ``reach`` goes: less half a cell, so that a cell counts
+    when its centre is within reach."""
+    return max(0, int(reach / resolution - 0.5))
+
+
 @dataclass
 class NavStatus:
     """What one navigator step decided."""
@@ -39,8 +51,9 @@ class Navigator:
     """Stateful driver to one target at a time."""
 
     def __init__(self, body_radius: float = 0.18, follower: FollowerConfig | None = None,
-                 replan_every: int = 10) -> None:
+                 replan_every: int = 10, in_sight: bool = False) -> None:
         self.body_radius = body_radius
+        self.in_sight = in_sight
         self.follower = PathFollower(follower)
         self.replan_every = replan_every
         self.points: np.ndarray | None = None
@@ -48,12 +61,14 @@ class Navigator:
         self.label = ""
         self.path: PlannedPath | None = None
         self._since_plan = 0
+        self._told_wall = False
 
     def set_target(self, points_xy, reach: float, label: str) -> None:
         self.points = np.asarray(points_xy, dtype=np.float64).reshape(-1, 2)
         self.reach = float(reach)
         self.label = label
         self.path = None
+        self._told_wall = False
 
     def clear(self) -> None:
         self.points, self.path, self.label = None, None, ""
@@ -73,8 +88,12 @@ class Navigator:
         """One step towards the target over the traversable grid ``free`` of ``topdown``."""
         if not self.has_target:
             return NavStatus(None, "no_path")
-        if self.distance(pose) <= self.reach:
+        if self.within_reach(topdown, pose):
             return NavStatus(None, "arrived")
+        if self.in_sight and not self._told_wall and self.distance(pose) <= self.reach:
+            self._told_wall = True
+            trace.event("wall_between", f"{self.distance(pose):.2f} m from the {self.label}, "
+                        "but a wall of the map stands between: driving round it", "INFO")
         spec = topdown.spec
         need_plan = self.path is None or self._since_plan >= self.replan_every
         if self.path is not None and not need_plan:
@@ -104,18 +123,78 @@ class Navigator:
             need_plan = True  # path done but not within reach: plan again from here
         return NavStatus(None, "arrived")
 
+    def within_reach(self, topdown: TopDownMap, pose: Pose) -> bool:
+        """Whether the pose is within reach of the target (and, ``in_sight``, on its side of
+        every wall)."""
+        if self.distance(pose) > self.reach:
+            return False
+        if not self.in_sight:
+            return True
+        row, col = topdown.spec.to_cell(*pose.xy)
+        sight = self.sight(topdown)
+        inside = 0 <= row < sight.shape[0] and 0 <= col < sight.shape[1]
+        return bool(inside and sight[row, col])
+
     def target_mask(self, topdown: TopDownMap, free: np.ndarray,
                     reach: float | None = None) -> np.ndarray:
         """Traversable cells within ``reach`` (default: the target's; less half a cell) of a
-        target point."""
+        target point (and, ``in_sight``, on its side of every wall)."""
         spec = topdown.spec
         mask = spec.mask_of(self.points).astype(np.uint8)
         reach = self.reach if reach is None else reach
-        radius = max(0, int(reach / spec.resolution - 0.5))
+        radius = reach_cells(reach, spec.resolution)
         if radius > 0:
             kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
             mask = cv2.dilate(mask, kernel)
+        if self.in_sight:
+            mask &= self.sight(topdown, reach)
         return mask.astype(bool) & free
+
+    def sight(self, topdown: TopDownMap, reach: float | None = None) -> np.ndarray:
+        """bool [row, col]: cells a way of at most ``reach`` (default: the target's) leads to
+        from a target cell without entering a wall cell; everything when not ``in_sight``."""
+        if not self.in_sight:
+            return np.ones(topdown.spec.shape, dtype=bool)
+        reach = self.reach if reach is None else reach
+        steps = reach_cells(reach, topdown.spec.resolution)
+        return self.sight_steps(topdown, reach) <= steps
+
+    def sight_steps(self, topdown: TopDownMap, reach: float) -> np.ndarray:
+        """float [row, col]: the length, in cells, of the shortest way from a target cell to
+        each cell that enters no wall cell, out to ``reach``; inf further out or behind walls.
+
+        The way is grown one 8-neighbour ring at a time, so it measures the chessboard
+        distance: never more than the straight-line one, so that where no wall stands near,
+        this takes nothing from the straight-line reach. Target cells that are walls
+        themselves (points on a wall's face) start no way, lest a goal against a wall reach
+        through it, unless every target cell is one (a fridge, a wardrobe)."""
+        spec = topdown.spec
+        target = spec.mask_of(self.points)
+        steps = np.full(target.shape, np.inf)
+        walls = topdown.walls
+        seeds = target & ~walls
+        if not seeds.any():
+            seeds = target
+        rows, cols = np.nonzero(seeds)
+        if rows.size == 0:
+            return steps
+        most = reach_cells(reach, spec.resolution)
+        r0, r1 = max(rows.min() - most, 0), min(rows.max() + most + 1, target.shape[0])
+        c0, c1 = max(cols.min() - most, 0), min(cols.max() + most + 1, target.shape[1])
+        window = (slice(r0, r1), slice(c0, c1))
+        open_ = (~walls[window]).astype(np.uint8)
+        grown = seeds[window].astype(np.uint8)
+        here = steps[window]
+        here[grown.astype(bool)] = 0
+        ring = np.ones((3, 3), dtype=np.uint8)
+        for step in range(1, most + 1):
+            wider = cv2.dilate(grown, ring) & open_ | grown
+            new = (wider > grown)
+            if not new.any():
+                break
+            here[new] = step
+            grown = wider
+        return steps
 
     def _progress_index(self, pose: Pose) -> int:
         xy = self.path.xy

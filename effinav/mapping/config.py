@@ -27,6 +27,11 @@ class MapConfig:
     obstacle_max_height: float = 1.5
     """Points above this height (ceilings, lamps, high shelves) are ignored: the body passes
     under them."""
+    wall_min_height: float = 1.2
+    """Obstacle cells with points at or above this height (and up to ``obstacle_max_height``)
+    also count as walls: things nobody sees over, unlike the tables, counters and beds that
+    small goals stand on. The approach can keep its stop on the goal's side of them
+    (``agent.stop_in_sight``)."""
     max_range: float = 5.0
     """Horizontal distance from the camera beyond which points mark nothing (depth noise grows
     with distance; the paper treats farther space as a candidate region, not as map)."""
@@ -50,7 +55,8 @@ class MapConfig:
 
     BOUNDS: ClassVar[dict[str, Bound]] = {
         "resolution": POSITIVE, "obstacle_min_height": NON_NEGATIVE,
-        "obstacle_max_height": POSITIVE, "max_range": POSITIVE, "explored_range": POSITIVE,
+        "obstacle_max_height": POSITIVE, "wall_min_height": POSITIVE, "max_range": POSITIVE,
+        "explored_range": POSITIVE,
         "pixel_stride": AT_LEAST_ONE, "clear_ratio": POSITIVE, "miss_margin": NON_NEGATIVE,
         "initial_size": POSITIVE, "growth_margin": NON_NEGATIVE,
     }
@@ -59,6 +65,11 @@ class MapConfig:
         if self.obstacle_min_height >= self.obstacle_max_height:
             raise SettingError("obstacle_min_height", "must be below obstacle_max_height = "
                                f"{self.obstacle_max_height:g}, got {self.obstacle_min_height:g}")
+        if not self.obstacle_min_height <= self.wall_min_height < self.obstacle_max_height:
+            raise SettingError("wall_min_height", "must lie in the obstacle band, from "
+                               f"obstacle_min_height = {self.obstacle_min_height:g} up to below "
+                               f"obstacle_max_height = {self.obstacle_max_height:g}, got "
+                               f"{self.wall_min_height:g}")
 
     def __post_init__(self) -> None:
         check_settings(self, "map.")

@@ -1,7 +1,7 @@
 """The per-frame inner loop of the map update, compiled with numba.
 
 One pass over (subsampled) depth pixels does everything that needs every pixel: back-project,
-classify by height, mark hit and floor cells in a window around the camera, and keep, per
+classify by height, mark hit, tall and floor cells in a window around the camera, and keep, per
 azimuth bin around the camera, the nearest obstacle hit, the farthest floor point and the
 nearest point of any kind. The caller turns those per-bin distances into visibility polygons.
 
@@ -19,10 +19,11 @@ from numba import njit
 
 @njit(cache=True)
 def scan_depth(
-    depth, stride, fx, fy, cx, cy, cam_to_world, max_range, band_lo, band_hi,
-    win_x0, win_y0, resolution, hit, floor, azimuth0, r_hit, r_floor, r_near,
+    depth, stride, fx, fy, cx, cy, cam_to_world, max_range, band_lo, band_hi, tall_lo,
+    win_x0, win_y0, resolution, hit, tall, floor, azimuth0, r_hit, r_floor, r_near,
 ):
-    """Fill ``hit`` / ``floor`` (uint8 window rasters, 1 = marked) and the per-bin ranges.
+    """Fill ``hit`` / ``tall`` / ``floor`` (uint8 window rasters, 1 = marked) and the per-bin
+    ranges. ``tall`` marks the hits at or above ``tall_lo`` (still within the band).
 
     Pixels with depth 0, NaN or inf, and points farther than ``max_range`` horizontally, are
     skipped: invalid depth never marks anything. Points below the floor by more than
@@ -62,6 +63,8 @@ def scan_depth(
                 if pz <= band_hi:
                     if inside:
                         hit[row, col] = 1
+                        if pz >= tall_lo:
+                            tall[row, col] = 1
                     if r < r_hit[b]:
                         r_hit[b] = r
             else:

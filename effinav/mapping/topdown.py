@@ -15,6 +15,7 @@ Growing
 
 Layers, per frame
     * hits: cells holding a point inside the obstacle height band;
+    * tall: hit cells holding a point at or above ``wall_min_height`` (walls, wardrobes);
     * free: floor points, plus the visibility polygon: per azimuth bin around the camera, the
       distance to the nearest hit or, with no hit, to the farthest floor point, filled from the
       camera outward with ``cv2.fillPoly``;
@@ -92,6 +93,13 @@ class TopDownMap:
         return self._seen_free & ~self.obstacle
 
     @property
+    def walls(self) -> np.ndarray:
+        """bool [row, col]: obstacle cells that were ever hit at or above ``wall_min_height``:
+        what the camera cannot see over (walls, wardrobes, fridges), unlike a table or a bed.
+        Collision marks are never walls."""
+        return self.obstacle & (self._tall > 0)
+
+    @property
     def explored(self) -> np.ndarray:
         """bool [row, col]: cells the camera has swept within ``explored_range``."""
         return _read_only(self._explored)
@@ -145,6 +153,7 @@ class TopDownMap:
         forward = cam_to_world[:3, 2]
         azimuth0 = math.atan2(forward[1], forward[0]) + math.pi
         hit = np.zeros((size, size), dtype=np.uint8)
+        tall = np.zeros((size, size), dtype=np.uint8)
         floor = np.zeros((size, size), dtype=np.uint8)
         r_hit = np.full(n_bins, np.inf)
         r_floor = np.zeros(n_bins)
@@ -153,8 +162,8 @@ class TopDownMap:
             np.ascontiguousarray(depth, dtype=np.float32), cfg.pixel_stride,
             float(intrinsics.fx), float(intrinsics.fy), float(intrinsics.cx),
             float(intrinsics.cy), cam_to_world, cfg.max_range, cfg.obstacle_min_height,
-            cfg.obstacle_max_height, win_x0, win_y0, res, hit, floor, azimuth0, r_hit, r_floor,
-            r_near,
+            cfg.obstacle_max_height, cfg.wall_min_height, win_x0, win_y0, res, hit, tall, floor,
+            azimuth0, r_hit, r_floor, r_near,
         )
 
         r_free = np.where(np.isfinite(r_hit), r_hit, r_floor)
@@ -166,6 +175,7 @@ class TopDownMap:
 
         window = (slice(r0, r0 + size), slice(c0, c0 + size))
         self._hits[window] += hit_cells
+        self._tall[window] += tall.astype(bool)
         self._misses[window] += seen_through
         self._seen_free[window] |= fan.paint(r_free) | floor.astype(bool)
         # Hit cells count as explored (within range) even where the fan stops just short of
@@ -218,6 +228,7 @@ class TopDownMap:
         self._origin = (int(math.floor(y / res)) - n // 2, int(math.floor(x / res)) - n // 2)
         self._hits = np.zeros((n, n), dtype=np.int32)
         self._marks = np.zeros((n, n), dtype=np.int32)
+        self._tall = np.zeros((n, n), dtype=np.int32)
         self._misses = np.zeros((n, n), dtype=np.int32)
         self._seen_free = np.zeros((n, n), dtype=bool)
         self._explored = np.zeros((n, n), dtype=bool)
@@ -234,7 +245,7 @@ class TopDownMap:
         right = c1 + margin if c1 > cols else cols
         shape = (bottom - top, right - left)
         inner = (slice(-top, -top + rows), slice(-left, -left + cols))
-        for name in ("_hits", "_marks", "_misses", "_seen_free", "_explored"):
+        for name in ("_hits", "_marks", "_tall", "_misses", "_seen_free", "_explored"):
             old = getattr(self, name)
             grown = np.zeros(shape, dtype=old.dtype)
             grown[inner] = old
