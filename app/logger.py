@@ -46,13 +46,14 @@ JPEG_QUALITY = 80
 MAP_CLASSES = [(0, "unknown", (128, 128, 128)), (1, "explored", (200, 200, 200)),
                (2, "free", (245, 245, 245)), (3, "obstacle", (30, 30, 30)),
                (4, "free, too close to an obstacle for the body", (190, 175, 225)),
-               (5, "obstacle marked by a collision", (150, 85, 25))]
+               (5, "obstacle marked by a collision", (150, 85, 25)),
+               (6, "wall: obstacle seen above map.wall_min_height", (25, 70, 95))]
 """map/occupancy is a segmentation image of these classes, not an RGB PNG: it costs about
 0.2 ms a step instead of 5 (no colouring, no PNG encoding on the agent's thread), the
 recording's LZ4 packs it smaller than the PNG was (1.9 against 2.5 KB a step), and hovering a
 cell in the viewer names its class. Classes 4 and 5 say why the planner finds no way where the
 camera saw one: a doorway narrowed below the body's width plus clearance, or closed by what a
-bump marked."""
+bump marked. Class 6 is what ``agent.stop_in_sight`` will not stop behind."""
 
 
 def encode_jpeg(rgb: np.ndarray) -> bytes:
@@ -101,6 +102,8 @@ def map_classes(layers) -> np.ndarray:
     if layers.plannable is not None:
         classes[layers.free & ~layers.plannable] = 4
     classes[layers.obstacle] = 3
+    if layers.walls is not None:
+        classes[layers.walls] = 6
     if layers.marked is not None:
         classes[layers.obstacle & layers.marked] = 5
     return classes[::-1]

@@ -30,6 +30,7 @@ EVENT_KINDS = (
     "stop_relaxed",
     "stop_short",
     "wall_between",
+    "stop_out_of_sight",
     "interrupted",
 )
 """The anomaly and state-change kinds an agent may report; `effinav inspect` lists them."""
@@ -65,6 +66,9 @@ class MapLayers:
     plannable: np.ndarray | None = None
     """bool, cells the planner may route the robot's centre through this step, i.e. off the
     obstacles inflated by the body radius and clearance (None: not kept)."""
+    walls: np.ndarray | None = None
+    """bool, obstacle cells seen above ``map.wall_min_height``, which ``agent.stop_in_sight``
+    keeps the goal approach from stopping behind (None: not kept)."""
 
 
 @dataclass

@@ -70,8 +70,10 @@ def test_nan_is_outside_every_bound():
     (["agent.map.obstacle_min_height=1.5"],
      "'agent.map.obstacle_min_height' must be below obstacle_max_height = 1.5, got 1.5"),
     (["agent.map.wall_min_height=1.5"],
-     "'agent.map.wall_min_height' must lie in the obstacle band, from obstacle_min_height = "
-     "0.1 up to below obstacle_max_height = 1.5, got 1.5"),
+     "'agent.map.wall_min_height' must be below obstacle_max_height = 1.5, got 1.5"),
+    (["agent.map.wall_foot_height=1.3"],
+     "'agent.map.wall_foot_height' must lie above obstacle_min_height = 0.1 and at most "
+     "wall_min_height = 1.2, got 1.3"),
     (["go2.max_linear_speed=0.04"],
      "'go2.min_linear_speed' must be at most max_linear_speed = 0.04, got 0.05"),
     (["agent.turn_deg=15"],  # the default 12 turns would spin half a circle

@@ -220,15 +220,18 @@ def test_forgetting_marks_keeps_what_the_camera_saw():
     assert topdown.forget_marks() == 0, "nothing is left to forget"
 
 
-def test_walls_are_the_obstacles_seen_above_table_height():
-    """A wall and a table-high box side by side: both are obstacles, only the wall a wall;
+def test_walls_are_the_obstacles_that_stand_on_the_floor_above_table_height():
+    """A wall, a table-high box and a vase on the table reaching above the wall height: all
+    are obstacles, only the wall is a wall (the vase's cells hold no point near the floor);
     after the grid grows (a bump far away) the wall layer still sits on the wall."""
     table = ((1.5, 2.0), (-1.6, -0.6), (0.0, 0.75))
+    vase = ((1.7, 1.85), (-1.2, -1.05), (0.75, 1.35))
     topdown = TopDownMap()
-    topdown.update(observe(Pose(0.0, 0.0, 0.0), [WALL, table]))
-    wall_cell, table_cell = topdown.spec.to_cell(3.025, 0.5), topdown.spec.to_cell(1.525, -1.1)
-    assert topdown.obstacle[wall_cell] and topdown.obstacle[table_cell]
-    assert topdown.walls[wall_cell] and not topdown.walls[table_cell]
+    topdown.update(observe(Pose(0.0, 0.0, 0.0), [WALL, table, vase]))
+    cells = {name: topdown.spec.to_cell(*xy) for name, xy in
+             (("wall", (3.025, 0.5)), ("table", (1.525, -1.1)), ("vase", (1.725, -1.125)))}
+    assert all(topdown.obstacle[cell] for cell in cells.values())
+    assert [bool(topdown.walls[cell]) for cell in cells.values()] == [True, False, False]
     assert not (topdown.walls & ~topdown.obstacle).any()
     assert np.allclose(world_xy(topdown, topdown.walls)[:, 0], 3.025)
     topdown.mark_obstacles_xy(np.array([[-30.0, 0.0], [3.025 - 1.0, 0.5]]))
@@ -236,8 +239,9 @@ def test_walls_are_the_obstacles_seen_above_table_height():
     assert topdown.walls[topdown.spec.to_cell(3.025, 0.5)]
     assert topdown.walls.sum() == topdown.walls[:, topdown.spec.to_cell(3.025, 0.0)[1]].sum()
     low = TopDownMap(MapConfig(wall_min_height=0.7))
-    low.update(observe(Pose(0.0, 0.0, 0.0), [WALL, table]))
+    low.update(observe(Pose(0.0, 0.0, 0.0), [WALL, table, vase]))
     assert low.walls[low.spec.to_cell(1.525, -1.1)], "below 0.75 m the table is a wall too"
+    assert not low.walls[low.spec.to_cell(1.725, -1.125)]
 
 
 def test_pitch_and_yaw_place_points_consistently():

@@ -1,6 +1,6 @@
-"""``agent.stop_in_sight``: the goal approach keeps its stop on the goal's side of the walls.
+"""``agent.stop_in_sight``: the goal approach stops only in sight of the goal over the walls.
 
-The map is built from real simulator views of ProcTHOR house 15 (episode 42 of the fourth 4 m
+The first tests' map is built from real simulator views of ProcTHOR house 15 (episode 42 of the fourth 4 m
 draw; see ``tests/test_behind_walls.py``), where a toilet stands against the bathroom wall
 with an arm of the bedroom on the wall's other side.
 """
@@ -15,6 +15,7 @@ from effinav.agents.navigator import Navigator
 from effinav.envs.sim_env import SimEnv
 from effinav.mapping import TopDownMap
 from effinav.perception.goal_region import goal_points
+from effinav.planning.sight import visible_distance
 from effinav.trace import StepTrace
 from effinav.types import Action, Pose
 from tests.test_behind_walls import TOILET, episode_in
@@ -47,10 +48,9 @@ def toilet_map(procthor_train):
     return topdown, points
 
 
-
-def approach(points, in_sight: bool) -> Navigator:
+def approach(points, in_sight: bool, label: str = "toilet") -> Navigator:
     navigator = Navigator(in_sight=in_sight)
-    navigator.set_target(points, 0.75, "toilet")
+    navigator.set_target(points, 0.75, label)
     return navigator
 
 
@@ -95,8 +95,9 @@ def test_the_stop_behind_the_wall_counts_only_without_stop_in_sight(toilet_map, 
 
 
 def test_a_goal_that_is_all_wall_is_reached_from_its_own_side():
-    """A goal whose every cell is a wall (a fridge's face, seen from the front) still starts
-    ways, on the side the robot saw it from; the wall's far side, seen from behind, stays out."""
+    """A goal whose every cell is a wall cell (a fridge's face, seen from the front) is in
+    sight from the side the robot saw it from, since goal cells never block; the wall's far
+    side, seen from behind, is not: the wall's other face blocks."""
     from tests.test_mapping import WALL, observe
 
     topdown = TopDownMap()
@@ -111,3 +112,54 @@ def test_a_goal_that_is_all_wall_is_reached_from_its_own_side():
     assert topdown.free[topdown.spec.to_cell(3.5, 0.0)] and not mask[
         topdown.spec.to_cell(3.5, 0.0)]
     assert not navigator.within_reach(topdown, Pose(3.5, 0.0, np.pi))
+
+
+def test_a_line_of_sight_is_blocked_by_wall_cells_but_never_by_the_goal():
+    """``visible_distance`` on hand-made grids: a wall one cell thick, a goal beside it and one
+    on it, a staircase of wall cells touching at corners, and the distance limit."""
+    walls = np.zeros((30, 30), dtype=bool)
+    walls[:, 15] = True
+    beside = np.zeros_like(walls)
+    beside[10, 16] = True  # a painting just off the wall's right face
+    seen = visible_distance(walls, beside, 10)
+    assert seen[10, 20] == 4 and seen[13, 20] == 5 and seen[10, 26] == 10
+    assert np.isinf(seen[10, 27]), "beyond the limit"
+    assert np.isinf(seen[10, 14]) and np.isinf(seen[2, 5]), "the far side of the wall"
+    on = np.zeros_like(walls)
+    on[10, 15] = True  # a goal cell that is itself a wall cell does not block its own line
+    assert visible_distance(walls, on, 10)[10, 14] == 1 == visible_distance(walls, on, 10)[10, 16]
+    stair = np.zeros((20, 20), dtype=bool)
+    stair[np.arange(20), 19 - np.arange(20)] = True  # cells touching only at their corners
+    corner = np.zeros_like(stair)
+    corner[2, 2] = True
+    seen = visible_distance(stair, corner, 30)
+    assert seen[5, 5] == pytest.approx(np.hypot(3, 3)) and np.isinf(seen[17, 17])
+    with pytest.raises(ValueError, match=r"walls \(20, 20\) and goal \(30, 30\) differ"):
+        visible_distance(stair, beside, 5)
+
+
+def test_a_goal_no_cell_sees_is_approached_as_without_the_rule():
+    """A plant on top of a wardrobe, seen from below: every line to it crosses the wardrobe's
+    faces, so no cell is in sight; the approach then plans to the plain stop, says so once,
+    and counts it as arrived there."""
+    from tests.test_mapping import observe
+
+    wardrobe = ((2.0, 2.4), (-0.2, 0.2), (0.0, 2.0))
+    topdown = TopDownMap()
+    for pose in (Pose(0.0, 0.0, 0.0), Pose(4.4, 0.0, np.pi), Pose(2.2, -2.2, np.pi / 2),
+                 Pose(2.2, 2.2, -np.pi / 2)):
+        topdown.update(observe(pose, [wardrobe]))
+    free = plannable(topdown, 0.25)
+    navigator = approach(np.array([[2.2, 0.0]]), in_sight=True, label="plant")
+    assert not navigator.target_mask(topdown, free).any()
+    trace = StepTrace()
+    status = navigator.step(topdown, free, Pose(0.5, 0.0, 0.0), False, trace)
+    assert status.state == "moving" and navigator.sight_waived
+    assert [e.kind for e in trace.events] == ["stop_out_of_sight"]
+    assert trace.events[0].message.startswith(
+        "the map holds no cell in sight of the plant within 0.75 m: stopping within reach")
+    assert navigator.within_reach(topdown, Pose(1.6, 0.0, 0.0))
+    again = StepTrace()
+    navigator.path = None  # the next plan tries the cells in sight first again, then waives
+    navigator.step(topdown, free, Pose(0.75, 0.0, 0.0), False, again)
+    assert navigator.sight_waived and not again.events, "said once per target"

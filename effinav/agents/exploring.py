@@ -80,10 +80,11 @@ class AgentConfig:
     value turns the rule off (the relaxed stop then comes only when nothing within
     ``reach_distance`` is reachable)."""
     stop_in_sight: bool = False
-    """Stop only on the goal's side of the map's walls (``map.wall_min_height``): within the
-    stop distance counts only where a way round walls, over tables and beds, is that short
-    too. Off, the stop distance is a straight line, and can end behind the wall of the
-    goal's room, where Habitat would score a failure (``episode.success_in_room``). Off by
+    """Stop only in sight of the goal: within the stop distance counts only where a straight
+    line to a goal point that near crosses no wall of the map (``map.wall_min_height``;
+    tables and beds are seen over). Off, the stop can be behind the wall of the goal's room,
+    where Habitat would score a failure (``episode.success_in_room``). Where the map holds no
+    cell in sight at all, the stop is as without it (event ``stop_out_of_sight``). Off by
     default because every table of the README was measured without it."""
     redetect_every: int = 5
     """While approaching a found goal, re-run the detector every this many steps."""
@@ -341,12 +342,13 @@ class ExploringAgent(Agent):
         drive, near = distance_map_until(free, start, within)
         drive, near = drive * spec.resolution, near * spec.resolution
         reachable = np.isfinite(drive)
-        cells_away = cv2.distanceTransform((~goal).astype(np.uint8), cv2.DIST_L2, 5)
+        if nav.looks:  # how far the nearest goal point in sight is: none behind a wall
+            cells_away = nav.sight_distance(self.map, cfg.stop_distance_max)
+        else:
+            cells_away = cv2.distanceTransform((~goal).astype(np.uint8), cv2.DIST_L2, 5)
         # The reach whose target mask (Navigator.target_mask) just includes each cell.
         reach_for = (np.ceil(cells_away) + 0.5 + 1e-6) * spec.resolution
         options = reachable & (reach_for <= cfg.stop_distance_max)
-        if nav.in_sight:  # a stop behind a wall is no option
-            options &= nav.sight_steps(self.map, cfg.stop_distance_max) <= np.ceil(cells_away)
         options &= drive <= near - cfg.stop_detour
         reach = cfg.reach_distance
         if options.any():
@@ -553,7 +555,7 @@ class ExploringAgent(Agent):
         """What the debugger shows of this step; ``free`` is the grid the step planned on."""
         m = self.map
         trace.map = MapLayers(m.spec, m.obstacle, m.free, m.explored, marked=m.marks > 0,
-                              plannable=free)
+                              plannable=free, walls=m.walls)
         trace.frontiers = self.frontier_points()
         nav = self.approacher if self.approacher.has_target else self.explorer
         if nav.path is not None:

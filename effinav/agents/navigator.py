@@ -12,9 +12,9 @@ the 0.75 m stop threshold), so the replanning rules live in one place:
 
 Within ``reach`` is a straight-line distance on the map, and 0.75 m from a toilet can be on the
 far side of the bathroom wall. A navigator made with ``in_sight=True`` (the goal approach under
-``agent.stop_in_sight``) also asks that no wall of the map (:attr:`TopDownMap.walls`) stands
-between: a cell counts only if a way from the target to it, round walls but over tables and
-beds, is within ``reach`` as well.
+``agent.stop_in_sight``) also asks for a straight line of sight over the map's walls
+(:attr:`TopDownMap.walls`; tables and beds are seen over): a cell counts only if a target cell
+within ``reach`` of it is in sight (:mod:`effinav.planning.sight`).
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ import numpy as np
 from effinav.mapping.topdown import TopDownMap
 from effinav.planning.follower import FollowerConfig, PathFollower
 from effinav.planning.plan import PlannedPath, path_blocked, plan
+from effinav.planning.sight import visible_distance
 from effinav.trace import StepTrace
 from effinav.types import Action, Pose
 
@@ -61,14 +62,17 @@ class Navigator:
         self.label = ""
         self.path: PlannedPath | None = None
         self._since_plan = 0
-        self._told_wall = False
+        self.sight_waived = False
+        """Under ``in_sight``: the last plan found no cell in sight on the map (:meth:`_plan`)."""
+        self._told_wall = self._told_waived = False
 
     def set_target(self, points_xy, reach: float, label: str) -> None:
         self.points = np.asarray(points_xy, dtype=np.float64).reshape(-1, 2)
         self.reach = float(reach)
         self.label = label
         self.path = None
-        self._told_wall = False
+        self.sight_waived = False
+        self._told_wall = self._told_waived = False
 
     def clear(self) -> None:
         self.points, self.path, self.label = None, None, ""
@@ -90,7 +94,7 @@ class Navigator:
             return NavStatus(None, "no_path")
         if self.within_reach(topdown, pose):
             return NavStatus(None, "arrived")
-        if self.in_sight and not self._told_wall and self.distance(pose) <= self.reach:
+        if self.looks and not self._told_wall and self.distance(pose) <= self.reach:
             self._told_wall = True
             trace.event("wall_between", f"{self.distance(pose):.2f} m from the {self.label}, "
                         "but a wall of the map stands between: driving round it", "INFO")
@@ -103,8 +107,7 @@ class Navigator:
                 need_plan = True
         for _attempt in range(2):
             if need_plan:
-                self.path = plan(topdown, (pose.x, pose.y), self.target_mask(topdown, free),
-                                 body_radius=self.body_radius, free=free)
+                self.path = self._plan(topdown, free, pose, trace)
                 self._since_plan = 0
                 if self.path is None:
                     return NavStatus(None, "no_path")
@@ -123,12 +126,41 @@ class Navigator:
             need_plan = True  # path done but not within reach: plan again from here
         return NavStatus(None, "arrived")
 
+    @property
+    def looks(self) -> bool:
+        """Whether stops must be in sight of the target now: ``in_sight``, unless the last plan
+        found no cell in sight on the map (:meth:`_plan`)."""
+        return self.in_sight and not self.sight_waived
+
+    def _plan(self, topdown: TopDownMap, free: np.ndarray, pose: Pose,
+              trace: StepTrace) -> PlannedPath | None:
+        """A path to the target mask. Under ``in_sight``, when the map holds no traversable
+        cell in sight of the target at all (a plant on a wardrobe, seen from below: the map
+        cannot tell that the camera sees over the wardrobe's edge), to the plain mask instead,
+        saying so once; every plan tries the cells in sight first again. Cells in sight that
+        are only unreachable for now waive nothing: the robot explores on, as for any target
+        it has no path to."""
+        self.sight_waived = False
+        target = self.target_mask(topdown, free)
+        if self.in_sight and not target.any():
+            self.sight_waived = True
+            target = self.target_mask(topdown, free)
+        path = plan(topdown, (pose.x, pose.y), target, body_radius=self.body_radius, free=free)
+        if self.sight_waived:
+            if path is None:
+                self.sight_waived = False
+            elif not self._told_waived:
+                self._told_waived = True
+                trace.event("stop_out_of_sight", f"the map holds no cell in sight of the "
+                            f"{self.label} within {self.reach:.2f} m: stopping within reach "
+                            "of it regardless", "INFO")
+        return path
+
     def within_reach(self, topdown: TopDownMap, pose: Pose) -> bool:
-        """Whether the pose is within reach of the target (and, ``in_sight``, on its side of
-        every wall)."""
+        """Whether the pose is within reach of the target (and, ``in_sight``, in sight of it)."""
         if self.distance(pose) > self.reach:
             return False
-        if not self.in_sight:
+        if not self.looks:
             return True
         row, col = topdown.spec.to_cell(*pose.xy)
         sight = self.sight(topdown)
@@ -138,7 +170,7 @@ class Navigator:
     def target_mask(self, topdown: TopDownMap, free: np.ndarray,
                     reach: float | None = None) -> np.ndarray:
         """Traversable cells within ``reach`` (default: the target's; less half a cell) of a
-        target point (and, ``in_sight``, on its side of every wall)."""
+        target point (and, ``in_sight``, in sight of one that near)."""
         spec = topdown.spec
         mask = spec.mask_of(self.points).astype(np.uint8)
         reach = self.reach if reach is None else reach
@@ -146,55 +178,26 @@ class Navigator:
         if radius > 0:
             kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
             mask = cv2.dilate(mask, kernel)
-        if self.in_sight:
+        mask = mask.astype(bool) & free
+        if self.looks:
             mask &= self.sight(topdown, reach)
-        return mask.astype(bool) & free
+        return mask
 
     def sight(self, topdown: TopDownMap, reach: float | None = None) -> np.ndarray:
-        """bool [row, col]: cells a way of at most ``reach`` (default: the target's) leads to
-        from a target cell without entering a wall cell; everything when not ``in_sight``."""
-        if not self.in_sight:
-            return np.ones(topdown.spec.shape, dtype=bool)
+        """bool [row, col]: cells in sight of a target cell no further than ``reach``
+        (default: the target's), give or take the cell the dilation of :meth:`target_mask`
+        rounds by, so that where no wall stands near, this takes nothing from it."""
         reach = self.reach if reach is None else reach
-        steps = reach_cells(reach, topdown.spec.resolution)
-        return self.sight_steps(topdown, reach) <= steps
+        cells = reach_cells(reach, topdown.spec.resolution)
+        return self.sight_distance(topdown, reach) <= cells + 1
 
-    def sight_steps(self, topdown: TopDownMap, reach: float) -> np.ndarray:
-        """float [row, col]: the length, in cells, of the shortest way from a target cell to
-        each cell that enters no wall cell, out to ``reach``; inf further out or behind walls.
-
-        The way is grown one 8-neighbour ring at a time, so it measures the chessboard
-        distance: never more than the straight-line one, so that where no wall stands near,
-        this takes nothing from the straight-line reach. Target cells that are walls
-        themselves (points on a wall's face) start no way, lest a goal against a wall reach
-        through it, unless every target cell is one (a fridge, a wardrobe)."""
+    def sight_distance(self, topdown: TopDownMap, reach: float) -> np.ndarray:
+        """float [row, col]: cells from each cell to the nearest target cell in a straight
+        line over no wall of the map (:func:`effinav.planning.sight.visible_distance`), out to
+        ``reach`` and the cell of rounding; inf beyond."""
         spec = topdown.spec
-        target = spec.mask_of(self.points)
-        steps = np.full(target.shape, np.inf)
-        walls = topdown.walls
-        seeds = target & ~walls
-        if not seeds.any():
-            seeds = target
-        rows, cols = np.nonzero(seeds)
-        if rows.size == 0:
-            return steps
-        most = reach_cells(reach, spec.resolution)
-        r0, r1 = max(rows.min() - most, 0), min(rows.max() + most + 1, target.shape[0])
-        c0, c1 = max(cols.min() - most, 0), min(cols.max() + most + 1, target.shape[1])
-        window = (slice(r0, r1), slice(c0, c1))
-        open_ = (~walls[window]).astype(np.uint8)
-        grown = seeds[window].astype(np.uint8)
-        here = steps[window]
-        here[grown.astype(bool)] = 0
-        ring = np.ones((3, 3), dtype=np.uint8)
-        for step in range(1, most + 1):
-            wider = cv2.dilate(grown, ring) & open_ | grown
-            new = (wider > grown)
-            if not new.any():
-                break
-            here[new] = step
-            grown = wider
-        return steps
+        return visible_distance(topdown.walls, spec.mask_of(self.points),
+                                reach_cells(reach, spec.resolution) + 1)
 
     def _progress_index(self, pose: Pose) -> int:
         xy = self.path.xy

@@ -28,10 +28,13 @@ class MapConfig:
     """Points above this height (ceilings, lamps, high shelves) are ignored: the body passes
     under them."""
     wall_min_height: float = 1.2
-    """Obstacle cells with points at or above this height (and up to ``obstacle_max_height``)
-    also count as walls: things nobody sees over, unlike the tables, counters and beds that
-    small goals stand on. The approach can keep its stop on the goal's side of them
-    (``agent.stop_in_sight``)."""
+    """An obstacle cell with points at or above this height (up to ``obstacle_max_height``)
+    and below ``wall_foot_height`` is a wall: something standing on the floor that nobody
+    sees over (a wall, a wardrobe, a fridge), unlike the tables, counters and beds that small
+    goals stand on, or a vase and a plant on a counter. ``agent.stop_in_sight`` keeps the
+    goal approach from stopping behind one."""
+    wall_foot_height: float = 0.5
+    """See ``wall_min_height``: a wall also has points below this height in its cell."""
     max_range: float = 5.0
     """Horizontal distance from the camera beyond which points mark nothing (depth noise grows
     with distance; the paper treats farther space as a candidate region, not as map)."""
@@ -55,7 +58,8 @@ class MapConfig:
 
     BOUNDS: ClassVar[dict[str, Bound]] = {
         "resolution": POSITIVE, "obstacle_min_height": NON_NEGATIVE,
-        "obstacle_max_height": POSITIVE, "wall_min_height": POSITIVE, "max_range": POSITIVE,
+        "obstacle_max_height": POSITIVE, "wall_min_height": POSITIVE,
+        "wall_foot_height": POSITIVE, "max_range": POSITIVE,
         "explored_range": POSITIVE,
         "pixel_stride": AT_LEAST_ONE, "clear_ratio": POSITIVE, "miss_margin": NON_NEGATIVE,
         "initial_size": POSITIVE, "growth_margin": NON_NEGATIVE,
@@ -65,11 +69,13 @@ class MapConfig:
         if self.obstacle_min_height >= self.obstacle_max_height:
             raise SettingError("obstacle_min_height", "must be below obstacle_max_height = "
                                f"{self.obstacle_max_height:g}, got {self.obstacle_min_height:g}")
-        if not self.obstacle_min_height <= self.wall_min_height < self.obstacle_max_height:
-            raise SettingError("wall_min_height", "must lie in the obstacle band, from "
-                               f"obstacle_min_height = {self.obstacle_min_height:g} up to below "
-                               f"obstacle_max_height = {self.obstacle_max_height:g}, got "
-                               f"{self.wall_min_height:g}")
+        if not self.obstacle_min_height < self.wall_foot_height <= self.wall_min_height:
+            raise SettingError("wall_foot_height", "must lie above obstacle_min_height = "
+                               f"{self.obstacle_min_height:g} and at most wall_min_height = "
+                               f"{self.wall_min_height:g}, got {self.wall_foot_height:g}")
+        if self.wall_min_height >= self.obstacle_max_height:
+            raise SettingError("wall_min_height", "must be below obstacle_max_height = "
+                               f"{self.obstacle_max_height:g}, got {self.wall_min_height:g}")
 
     def __post_init__(self) -> None:
         check_settings(self, "map.")

@@ -1,9 +1,10 @@
 """The per-frame inner loop of the map update, compiled with numba.
 
 One pass over (subsampled) depth pixels does everything that needs every pixel: back-project,
-classify by height, mark hit, tall and floor cells in a window around the camera, and keep, per
-azimuth bin around the camera, the nearest obstacle hit, the farthest floor point and the
-nearest point of any kind. The caller turns those per-bin distances into visibility polygons.
+classify by height, mark hit (and of those, near-floor and tall) and floor cells in a window
+around the camera, and keep, per azimuth bin around the camera, the nearest obstacle hit, the
+farthest floor point and the nearest point of any kind. The caller turns those per-bin
+distances into visibility polygons.
 
 The first call in a fresh environment compiles for about 0.7 s; ``cache=True`` stores the
 machine code beside this file, so later processes load it in milliseconds.
@@ -19,11 +20,13 @@ from numba import njit
 
 @njit(cache=True)
 def scan_depth(
-    depth, stride, fx, fy, cx, cy, cam_to_world, max_range, band_lo, band_hi, tall_lo,
-    win_x0, win_y0, resolution, hit, tall, floor, azimuth0, r_hit, r_floor, r_near,
+    depth, stride, fx, fy, cx, cy, cam_to_world, max_range, band_lo, band_hi, foot_hi,
+    tall_lo, win_x0, win_y0, resolution, hit, foot, tall, floor, azimuth0, r_hit, r_floor,
+    r_near,
 ):
-    """Fill ``hit`` / ``tall`` / ``floor`` (uint8 window rasters, 1 = marked) and the per-bin
-    ranges. ``tall`` marks the hits at or above ``tall_lo`` (still within the band).
+    """Fill ``hit`` / ``foot`` / ``tall`` / ``floor`` (uint8 window rasters, 1 = marked) and
+    the per-bin ranges. ``foot`` marks the hits below ``foot_hi``, ``tall`` those at or above
+    ``tall_lo`` (both within the band).
 
     Pixels with depth 0, NaN or inf, and points farther than ``max_range`` horizontally, are
     skipped: invalid depth never marks anything. Points below the floor by more than
@@ -63,6 +66,8 @@ def scan_depth(
                 if pz <= band_hi:
                     if inside:
                         hit[row, col] = 1
+                        if pz < foot_hi:
+                            foot[row, col] = 1
                         if pz >= tall_lo:
                             tall[row, col] = 1
                     if r < r_hit[b]:

@@ -15,7 +15,8 @@ Growing
 
 Layers, per frame
     * hits: cells holding a point inside the obstacle height band;
-    * tall: hit cells holding a point at or above ``wall_min_height`` (walls, wardrobes);
+    * foot / tall: hit cells holding a point below ``wall_foot_height`` / at or above
+      ``wall_min_height``; a cell with both is a wall (see :attr:`TopDownMap.walls`);
     * free: floor points, plus the visibility polygon: per azimuth bin around the camera, the
       distance to the nearest hit or, with no hit, to the farthest floor point, filled from the
       camera outward with ``cv2.fillPoly``;
@@ -94,10 +95,11 @@ class TopDownMap:
 
     @property
     def walls(self) -> np.ndarray:
-        """bool [row, col]: obstacle cells that were ever hit at or above ``wall_min_height``:
-        what the camera cannot see over (walls, wardrobes, fridges), unlike a table or a bed.
-        Collision marks are never walls."""
-        return self.obstacle & (self._tall > 0)
+        """bool [row, col]: obstacle cells hit both below ``wall_foot_height`` and at or above
+        ``wall_min_height`` (in any frames): things standing on the floor that nobody sees
+        over (walls, wardrobes, fridges), unlike a table or a bed, or a vase and a plant on a
+        counter, whose cells hold no point near the floor. Collision marks are never walls."""
+        return self.obstacle & (self._foot > 0) & (self._tall > 0)
 
     @property
     def explored(self) -> np.ndarray:
@@ -153,6 +155,7 @@ class TopDownMap:
         forward = cam_to_world[:3, 2]
         azimuth0 = math.atan2(forward[1], forward[0]) + math.pi
         hit = np.zeros((size, size), dtype=np.uint8)
+        foot = np.zeros((size, size), dtype=np.uint8)
         tall = np.zeros((size, size), dtype=np.uint8)
         floor = np.zeros((size, size), dtype=np.uint8)
         r_hit = np.full(n_bins, np.inf)
@@ -162,8 +165,8 @@ class TopDownMap:
             np.ascontiguousarray(depth, dtype=np.float32), cfg.pixel_stride,
             float(intrinsics.fx), float(intrinsics.fy), float(intrinsics.cx),
             float(intrinsics.cy), cam_to_world, cfg.max_range, cfg.obstacle_min_height,
-            cfg.obstacle_max_height, cfg.wall_min_height, win_x0, win_y0, res, hit, tall, floor,
-            azimuth0, r_hit, r_floor, r_near,
+            cfg.obstacle_max_height, cfg.wall_foot_height, cfg.wall_min_height, win_x0, win_y0,
+            res, hit, foot, tall, floor, azimuth0, r_hit, r_floor, r_near,
         )
 
         r_free = np.where(np.isfinite(r_hit), r_hit, r_floor)
@@ -175,6 +178,7 @@ class TopDownMap:
 
         window = (slice(r0, r0 + size), slice(c0, c0 + size))
         self._hits[window] += hit_cells
+        self._foot[window] += foot.astype(bool)
         self._tall[window] += tall.astype(bool)
         self._misses[window] += seen_through
         self._seen_free[window] |= fan.paint(r_free) | floor.astype(bool)
@@ -228,6 +232,7 @@ class TopDownMap:
         self._origin = (int(math.floor(y / res)) - n // 2, int(math.floor(x / res)) - n // 2)
         self._hits = np.zeros((n, n), dtype=np.int32)
         self._marks = np.zeros((n, n), dtype=np.int32)
+        self._foot = np.zeros((n, n), dtype=np.int32)
         self._tall = np.zeros((n, n), dtype=np.int32)
         self._misses = np.zeros((n, n), dtype=np.int32)
         self._seen_free = np.zeros((n, n), dtype=bool)
@@ -245,7 +250,7 @@ class TopDownMap:
         right = c1 + margin if c1 > cols else cols
         shape = (bottom - top, right - left)
         inner = (slice(-top, -top + rows), slice(-left, -left + cols))
-        for name in ("_hits", "_marks", "_tall", "_misses", "_seen_free", "_explored"):
+        for name in ("_hits", "_marks", "_foot", "_tall", "_misses", "_seen_free", "_explored"):
             old = getattr(self, name)
             grown = np.zeros(shape, dtype=old.dtype)
             grown[inner] = old
