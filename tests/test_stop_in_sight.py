@@ -116,7 +116,8 @@ def test_a_goal_that_is_all_wall_is_reached_from_its_own_side():
 
 def test_a_line_of_sight_is_blocked_by_wall_cells_but_never_by_the_goal():
     """``visible_distance`` on hand-made grids: a wall one cell thick, a goal beside it and one
-    on it, a staircase of wall cells touching at corners, and the distance limit."""
+    on it, a staircase of wall cells touching at corners, a goal in the corner where two walls
+    meet, and the distance limit."""
     walls = np.zeros((30, 30), dtype=bool)
     walls[:, 15] = True
     beside = np.zeros_like(walls)
@@ -134,6 +135,13 @@ def test_a_line_of_sight_is_blocked_by_wall_cells_but_never_by_the_goal():
     corner[2, 2] = True
     seen = visible_distance(stair, corner, 30)
     assert seen[5, 5] == pytest.approx(np.hypot(3, 3)) and np.isinf(seen[17, 17])
+    room = np.zeros((20, 20), dtype=bool)  # two walls meeting at (10, 10); the room inside
+    room[10, :11] = room[:11, 10] = True
+    lamp = np.zeros_like(room)
+    lamp[10, 10] = True  # a floor lamp's points lifted onto the corner cell
+    seen = visible_distance(room, lamp, 10)
+    assert seen[5, 5] == pytest.approx(np.hypot(5, 5)), "seen from the room, into the corner"
+    assert np.isinf(seen[5, 12]) and np.isinf(seen[12, 5]), "not through either wall"
     with pytest.raises(ValueError, match=r"walls \(20, 20\) and goal \(30, 30\) differ"):
         visible_distance(stair, beside, 5)
 

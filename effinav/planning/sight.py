@@ -64,18 +64,22 @@ def _fill(blocking, goal_rows, goal_cols, most, out):
 
 @njit(cache=True)
 def _clear(blocking, r, c, dr, dc):
-    """Whether the line from cell (r, c) to (r + dr, c + dc) steps on no blocking cell (the
-    two end cells are not tested), nor passes diagonally between two that touch at a corner:
-    such a pair is a wall, as for the planner (:mod:`effinav.planning.astar`)."""
+    """Whether the line from cell (r, c) to the goal cell (r + dr, c + dc) steps on no
+    blocking cell (the two end cells are not tested), nor passes diagonally between two that
+    touch at a corner: such a pair is a wall, as for the planner (:mod:`effinav.planning.astar`).
+    The last step, into the goal cell, may: goal points lifted onto the corner of two walls
+    (a floor lamp standing in the corner) are seen from the room."""
     n = 2 * max(abs(dr), abs(dc))
     pr, pc = r, c
-    for i in range(1, n + 1):
+    for i in range(1, n):
         t = i / n
         rr = int(math.floor(r + 0.5 + dr * t))
         cc = int(math.floor(c + 0.5 + dc * t))
+        if rr == r + dr and cc == c + dc:
+            return True  # in the goal cell before the line's end
         if rr != pr and cc != pc and blocking[pr, cc] and blocking[rr, pc]:
             return False
-        if i < n and (rr != r or cc != c) and blocking[rr, cc]:
+        if (rr != r or cc != c) and blocking[rr, cc]:
             return False
         pr, pc = rr, cc
     return True
