@@ -354,7 +354,8 @@ def test_collision_marks_that_close_the_way_on_are_forgotten_before_giving_up():
 def test_the_logged_map_shows_collision_marks_and_the_planners_margin():
     """What the debugger's map/occupancy shows of the step's map: the marked doorway in the
     class of its own, floor seen free beside the dividing wall but too close to it for the
-    body's centre, and the wall itself as a wall (seen above ``map.wall_min_height``)."""
+    body's centre, and the wall itself as a wall (seen near the floor and above
+    ``map.wall_min_height``)."""
     house, episode, agent = bed_behind_a_marked_doorway(forget_bumps=0)
     traces = []
     run(agent, house, episode, max_steps=13, traces=traces)
@@ -367,7 +368,7 @@ def test_the_logged_map_shows_collision_marks_and_the_planners_margin():
     assert names[classes[beside_wall]] == "free, too close to an obstacle for the body"
     assert names[classes[layers.spec.to_cell(3.0, 0.6)]] == "free"
     assert names[classes[layers.spec.to_cell(3.97, 0.5)]] == (
-        "wall: obstacle seen above map.wall_min_height")
+        "wall: obstacle seen near the floor and above map.wall_min_height")
     lower = layers.obstacle & ~layers.walls & ~layers.marked
     assert ((classes == 3) == lower).all()
     assert ((classes == 6) == (layers.walls & ~layers.marked)).all()

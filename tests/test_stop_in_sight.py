@@ -1,8 +1,9 @@
 """``agent.stop_in_sight``: the goal approach stops only in sight of the goal over the walls.
 
-The first tests' map is built from real simulator views of ProcTHOR house 15 (episode 42 of the fourth 4 m
-draw; see ``tests/test_behind_walls.py``), where a toilet stands against the bathroom wall
-with an arm of the bedroom on the wall's other side.
+The first tests' map is built from real simulator views of ProcTHOR house 15 (episode 42 of
+the fourth 4 m draw; see ``tests/test_behind_walls.py``), where a toilet stands against the
+bathroom wall with an arm of the bedroom on the wall's other side; the others use analytic
+depth of boxes and hand-made grids.
 """
 
 from __future__ import annotations
