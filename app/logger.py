@@ -47,7 +47,7 @@ MAP_CLASSES = [(0, "unknown", (128, 128, 128)), (1, "explored", (200, 200, 200))
                (2, "free", (245, 245, 245)), (3, "obstacle", (30, 30, 30)),
                (4, "free, too close to an obstacle for the body", (190, 175, 225)),
                (5, "obstacle marked by a collision", (150, 85, 25)),
-               (6, "wall: obstacle seen near the floor and above map.wall_min_height",
+               (6, "wall: obstacle seen near the floor and above agent.map.wall_min_height",
                 (25, 70, 95))]
 """map/occupancy is a segmentation image of these classes, not an RGB PNG: it costs about
 0.2 ms a step instead of 5 (no colouring, no PNG encoding on the agent's thread), the

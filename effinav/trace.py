@@ -67,8 +67,9 @@ class MapLayers:
     """bool, cells the planner may route the robot's centre through this step, i.e. off the
     obstacles inflated by the body radius and clearance (None: not kept)."""
     walls: np.ndarray | None = None
-    """bool, obstacle cells seen above ``map.wall_min_height``, which ``agent.stop_in_sight``
-    keeps the goal approach from stopping behind (None: not kept)."""
+    """bool, the map's walls (:attr:`effinav.mapping.TopDownMap.walls`: obstacles seen near
+    the floor and above ``map.wall_min_height``), which ``agent.stop_in_sight`` keeps the
+    goal approach from stopping behind (None: not kept)."""
 
 
 @dataclass

@@ -368,7 +368,7 @@ def test_the_logged_map_shows_collision_marks_and_the_planners_margin():
     assert names[classes[beside_wall]] == "free, too close to an obstacle for the body"
     assert names[classes[layers.spec.to_cell(3.0, 0.6)]] == "free"
     assert names[classes[layers.spec.to_cell(3.97, 0.5)]] == (
-        "wall: obstacle seen near the floor and above map.wall_min_height")
+        "wall: obstacle seen near the floor and above agent.map.wall_min_height")
     lower = layers.obstacle & ~layers.walls & ~layers.marked
     assert ((classes == 3) == lower).all()
     assert ((classes == 6) == (layers.walls & ~layers.marked)).all()

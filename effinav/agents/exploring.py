@@ -81,7 +81,7 @@ class AgentConfig:
     ``reach_distance`` is reachable)."""
     stop_in_sight: bool = False
     """Stop only in sight of the goal: within the stop distance counts only where a straight
-    line to a goal point that near crosses no wall of the map (``map.wall_min_height``;
+    line to a goal point that near crosses no wall of the map (``agent.map.wall_min_height``;
     tables and beds are seen over). Off, the stop can be behind the wall of the goal's room,
     where Habitat would score a failure (``episode.success_in_room``). Where the map holds no
     cell in sight at all, the stop is as without it (event ``stop_out_of_sight``). Off by

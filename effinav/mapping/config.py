@@ -34,7 +34,8 @@ class MapConfig:
     goals stand on, or a vase and a plant on a counter. ``agent.stop_in_sight`` keeps the
     goal approach from stopping behind one."""
     wall_foot_height: float = 0.5
-    """See ``wall_min_height``: a wall also has points below this height in its cell."""
+    """An obstacle cell is a wall only if it also has points below this height: walls stand
+    on the floor (see ``wall_min_height``)."""
     max_range: float = 5.0
     """Horizontal distance from the camera beyond which points mark nothing (depth noise grows
     with distance; the paper treats farther space as a candidate region, not as map)."""
