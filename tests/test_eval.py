@@ -28,7 +28,7 @@ MAX_STEPS = "40"
 HABITAT_SCENE = "hm3d_v0.2/val/00800-TEEsavR23oF/TEEsavR23oF.basis.glb"
 SUMMARY_KEYS = {"SR", "SPL", "EoS", "episodes", "errors", "per_scene", "eos_across_scenes",
                 "per_category", "failures", "failures_by_category", "vlm_calls_per_episode",
-                "agent", "vlm", "config", "max_steps"}
+                "path_split", "agent", "vlm", "config", "max_steps"}
 
 
 def effinav(*args: str, timeout: float = 240) -> subprocess.CompletedProcess:
@@ -113,6 +113,26 @@ def test_summary_agrees_with_the_lines(first_run):
     assert summary["agent"] == "frontier" and summary["vlm"] is None
     assert summary["config"]["episode"]["max_steps"] == int(MAX_STEPS)
     assert summary["vlm_calls_per_episode"] is None
+
+
+@pytest.mark.slow
+def test_each_success_splits_its_path_where_the_goal_region_was_first_held(first_run):
+    from effinav.eval.path_split import PathSplit, path_split
+
+    out, _ = first_run
+    lines, summary = lines_of(out), json.loads((out / "summary.json").read_text())
+    successes = [x for x in lines if x["success"]]
+    assert successes, "the easy episodes should succeed within the step limit"
+    for x in successes:
+        ev = x["evidence"]
+        assert 0 <= ev["search_steps"] < x["steps"]
+        assert 0 <= ev["search_path_length"] <= x["path_length"] + 1e-9
+        assert 0 <= ev["distance_when_goal_held"] <= x["geodesic_distance"] + 2.0
+    split = PathSplit.from_json(summary["path_split"])
+    assert split == path_split(lines) and split.episodes == len(successes)
+    assert split.search_excess + split.approach_excess == pytest.approx(
+        sum(x["path_length"] - x["geodesic_distance"] for x in successes))
+    assert "## Where the path went" in (out / "report.md").read_text()
 
 
 @pytest.mark.slow

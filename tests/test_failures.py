@@ -257,3 +257,33 @@ def test_sofa_pixels_are_not_the_bed():
     obs.semantic[:] = SOFA
     ev = run_collector([(obs, StepTrace())]).finish(False, "max_steps")
     assert ev.goal_in_view_steps == 0
+
+
+def test_collector_splits_the_path_where_the_goal_region_was_first_held():
+    # Four 1 m moves east; the goal region appears at step 3 and is lost again at step 4:
+    # the search ends at step 3 (3 m driven, 4.0 m from the goal then) and stays ended.
+    traces = [StepTrace(), StepTrace(), StepTrace(), StepTrace(), StepTrace()]
+    traces[3].goal_xy = (5.0, 0.0)
+    steps = []
+    for i, trace in enumerate(traces):
+        obs = frame()
+        obs.pose = Pose(100.0, 100.0, 0.0)  # odometry that drifted: the true pose counts
+        obs.true_pose = Pose(float(i), 0.0, 0.0)
+        steps.append((obs, trace))
+    distances = iter([7.0, 6.0, 5.0, 4.0, 3.0])
+    ev = run_collector(steps, distance=lambda: next(distances)).finish(False, "max_steps")
+    assert ev.search_steps == 3
+    assert ev.search_path_length == pytest.approx(3.0)
+    assert ev.distance_when_goal_held == 4.0
+    assert EpisodeEvidence.from_json(ev.as_json()) == ev
+
+
+def test_collector_that_never_held_a_goal_region_counts_the_whole_path_as_search():
+    steps = []
+    for i in range(3):
+        obs = frame()
+        obs.pose = Pose(0.0, 0.5 * i, 0.0)  # no true pose: odometry is the path
+        steps.append((obs, StepTrace()))
+    ev = run_collector(steps, distance=lambda: None).finish(False, "max_steps")
+    assert ev.search_steps is None and ev.distance_when_goal_held is None
+    assert ev.search_path_length == pytest.approx(1.0)

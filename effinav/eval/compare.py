@@ -5,14 +5,17 @@ or one made with ``--limit``, is compared fairly with a complete one. Besides th
 SPL gain of B over A comes with a paired bootstrap interval (is it more than the luck of the
 episodes?), split by whether the VLM run made any decision (where the goal is seen in the
 initial spin, a VLM agent and its baseline drive the same path), and the episodes that moved
-most are listed: the ones to replay.
+most are listed: the ones to replay. Where the results carry it, each run's path is split into
+searching and approaching (effinav.eval.path_split), to say whether the gain or the loss
+came from the exploration decisions.
 """
 
 from __future__ import annotations
 
 from effinav.eval.metrics import aggregate
 from effinav.eval.paired import paired_ratio
-from effinav.eval.report import method_name, pct, table
+from effinav.eval.path_split import episode_split, path_split
+from effinav.eval.report import SPLIT_NOTE, method_name, pct, split_table, table
 from effinav.eval.results import result_key
 from effinav.eval.summary import line_metrics
 
@@ -37,6 +40,7 @@ def compare_runs(name_a: str, lines_a: list[dict], name_b: str, lines_b: list[di
                  [[run, r.overall.episodes, pct(r.overall.sr), pct(r.overall.spl),
                    pct(r.overall.eos)] for run, r in (("A", report_a), ("B", report_b))])
     out += ["", *_spl_gain(common, a, b)]
+    out += _path_splits(common, a, b)
     out += ["", "Per scene (B - A, percentage points):", ""]
     rows = []
     for scene, sa in report_a.per_scene.items():
@@ -86,6 +90,17 @@ def _spl_gain(common: list, a: dict, b: dict) -> list[str]:
                 f"- where {vlm_run} asked no VLM (both usually drive the same path): "
                 f"{gain(rest)}"]
     return out
+
+
+def _path_splits(common: list, a: dict, b: dict) -> list[str]:
+    """Searching against approaching for both runs, over the episodes both succeeded in
+    (so the two rows add up the same episodes); nothing when the lines cannot be split."""
+    both = sorted(k for k in common if episode_split(a[k]) and episode_split(b[k]))
+    if not both:
+        return []
+    rows = [(run, path_split([lines[k] for k in both])) for run, lines in (("A", a), ("B", b))]
+    return ["", f"Where the path went, on the {len(both)} episodes both succeeded in. "
+                f"{SPLIT_NOTE}", "", *split_table(rows)]
 
 
 def _largest_changes(common: list, a: dict, b: dict) -> list[str]:

@@ -19,7 +19,7 @@ import numpy as np
 from effinav.perception.gt_detector import GroundTruthDetectorConfig
 from effinav.sim.categories import canonical_category, category_index
 from effinav.trace import StepTrace
-from effinav.types import Observation
+from effinav.types import Observation, Pose
 
 
 @dataclass
@@ -63,6 +63,15 @@ class EpisodeEvidence:
     bumps_forgotten: int = 0
     """Times the agent forgot its collision marks with nothing left reachable: a Constraint
     Map failure with these is often an obstacle the camera cannot see, bumped again."""
+    search_steps: int | None = None
+    """Steps before the agent first held a goal region (it was searching until then); None:
+    it never held one."""
+    search_path_length: float = 0.0
+    """Metres driven while searching: up to that step, or the whole way when it never came."""
+    distance_when_goal_held: float | None = None
+    """Geodesic metres to the success region at that step, when the env knows. With it a
+    path splits into searching and approaching, each against the progress it made toward
+    the goal (effinav.eval.path_split): which of the two wasted the metres SPL lost."""
     vlm_errors: int = 0
     """VLM questions that got no answer at all (server down, timeouts after retries): the
     agent fell back to the nearest frontier, so many of them mean the run did not measure
@@ -97,6 +106,7 @@ class EvidenceCollector:
         self._goal_index = category_index(name) if name is not None else None
         self._last: StepTrace | None = None
         self._fed: set[str] = set()
+        self._pose: Pose | None = None
         self.evidence = EpisodeEvidence(goal=name or goal, success=None, stop_reason="")
 
     def __call__(self, step: int, observation: Observation, action, trace) -> None:
@@ -108,6 +118,8 @@ class EvidenceCollector:
             best = ev.min_distance_to_goal
             if finite:
                 ev.min_distance_to_goal = distance if best is None else min(best, distance)
+        if ev.search_steps is None:
+            self._follow_search(step, observation, trace, distance)
         if trace is None:
             return
         self._last = trace
@@ -136,6 +148,20 @@ class EvidenceCollector:
             ev.final_mode, ev.final_reason = self._last.mode, self._last.reason
             ev.committed = self._last.goal_xy is not None
         return ev
+
+    def _follow_search(self, step: int, observation: Observation, trace: StepTrace | None,
+                       distance: float | None) -> None:
+        """Add the last move to the searching path, and end the search at the first step that
+        holds a goal region. Positions are the true ones where the env knows them (the path
+        SPL is scored on), else odometry."""
+        pose = observation.true_pose or observation.pose
+        if self._pose is not None:
+            self.evidence.search_path_length += pose.distance_to(self._pose)
+        self._pose = pose
+        if trace is not None and trace.goal_xy is not None:
+            self.evidence.search_steps = step
+            if distance is not None and math.isfinite(distance):
+                self.evidence.distance_when_goal_held = distance
 
     # -- ground truth ---------------------------------------------------------------------
     def _goal_pixels(self, observation: Observation) -> np.ndarray | None:

@@ -8,6 +8,7 @@ the failure causes overall and by category. The PNG plots sit beside it and are 
 from __future__ import annotations
 
 from effinav.eval.failures import FAILURE_CAUSES
+from effinav.eval.path_split import PathSplit
 
 PLOTS = {"per_scene.png": "SR and SPL per scene", "eos.png": "EoS across scenes",
          "failures.png": "failure causes by goal category"}
@@ -63,10 +64,29 @@ def render_report(summary: dict) -> str:
     out += table(["category", "episodes", "SR↑", "SPL↑", "EoS↑"],
                  [[goal, r["episodes"], pct(r["SR"]), pct(r["SPL"]), pct(r["EoS"])]
                   for goal, r in s["per_category"].items()])
+    if s.get("path_split"):
+        out += ["", "## Where the path went", "", SPLIT_NOTE, ""]
+        out += split_table([(method_name(s), PathSplit.from_json(s["path_split"]))])
     out += _failure_tables(s)
     out += ["", "## Plots", ""]
     out += [f"![{title}]({name})" for name, title in PLOTS.items()]
     return "\n".join(out) + "\n"
+
+
+SPLIT_NOTE = ("Each success's path, split at the first step the agent held a goal region: "
+              "searching before it, approaching after it, each set against the progress it made "
+              "toward the goal by geodesic distance. The excesses are the metres SPL lost: "
+              "searching is where exploration decisions (the VLM's) spend them.")
+
+
+def split_table(rows: list[tuple[str, PathSplit]]) -> list[str]:
+    """Searching against approaching, one row per named run (effinav.eval.path_split)."""
+    return table(
+        ["run", "successes", "searching: driven m", "toward the goal m", "excess m",
+         "approaching: driven m", "toward the goal m", "excess m"],
+        [[name, s.episodes, f"{s.search_driven:.1f}", f"{s.search_progress:.1f}",
+          f"{s.search_excess:.1f}", f"{s.approach_driven:.1f}", f"{s.approach_progress:.1f}",
+          f"{s.approach_excess:.1f}"] for name, s in rows])
 
 
 def _failure_tables(s: dict) -> list[str]:

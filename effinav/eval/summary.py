@@ -1,5 +1,6 @@
 """From result lines to ``summary.json``: SR, SPL, EoS overall, per scene and per category,
-EoS spread across scenes, failure counts, VLM calls, and what was run.
+EoS spread across scenes, failure counts, VLM calls, where the path went (searching or
+approaching, effinav.eval.path_split), and what was run.
 
 An episode that raised counts as a failure (cause Others): it was asked for and not
 achieved, so leaving it out would flatter the run. Fractions are 0..1 here; the report
@@ -14,6 +15,7 @@ from collections import Counter
 
 from effinav.eval.failures import FAILURE_CAUSES
 from effinav.eval.metrics import EpisodeMetrics, Summary, aggregate, summarize
+from effinav.eval.path_split import path_split
 from effinav.eval.results import result_key
 
 
@@ -70,5 +72,6 @@ def summarize_run(lines: list[dict], run: dict) -> dict:
         "vlm_calls_per_episode": statistics.median(calls) if calls else None,
         "episodes_with_vlm_errors": sum(
             1 for line in lines if (line.get("evidence") or {}).get("vlm_errors")),
+        "path_split": split.as_json() if (split := path_split(lines)) else None,
         **run,
     }
