@@ -116,7 +116,7 @@ def test_summary_agrees_with_the_lines(first_run):
 
 
 @pytest.mark.slow
-def test_each_success_splits_its_path_where_the_goal_region_was_first_held(first_run):
+def test_each_success_splits_its_path_into_searching_and_approaching(first_run):
     from effinav.eval.path_split import PathSplit, path_split
 
     out, _ = first_run
@@ -125,9 +125,10 @@ def test_each_success_splits_its_path_where_the_goal_region_was_first_held(first
     assert successes, "the easy episodes should succeed within the step limit"
     for x in successes:
         ev = x["evidence"]
-        assert 0 <= ev["search_steps"] < x["steps"]
-        assert 0 <= ev["search_path_length"] <= x["path_length"] + 1e-9
-        assert 0 <= ev["distance_when_goal_held"] <= x["geodesic_distance"] + 2.0
+        assert ev["search_path_length"] + ev["approach_path_length"] == pytest.approx(
+            x["path_length"])
+        assert ev["search_progress"] + ev["approach_progress"] == pytest.approx(
+            x["geodesic_distance"])  # from the start to the success region
     split = PathSplit.from_json(summary["path_split"])
     assert split == path_split(lines) and split.episodes == len(successes)
     assert split.search_excess + split.approach_excess == pytest.approx(

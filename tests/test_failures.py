@@ -259,31 +259,34 @@ def test_sofa_pixels_are_not_the_bed():
     assert ev.goal_in_view_steps == 0
 
 
-def test_collector_splits_the_path_where_the_goal_region_was_first_held():
-    # Four 1 m moves east; the goal region appears at step 3 and is lost again at step 4:
-    # the search ends at step 3 (3 m driven, 4.0 m from the goal then) and stays ended.
-    traces = [StepTrace(), StepTrace(), StepTrace(), StepTrace(), StepTrace()]
-    traces[3].goal_xy = (5.0, 0.0)
+def test_collector_splits_each_move_by_the_mode_of_the_step_that_made_it():
+    # Five 1 m moves east. Steps 0-1 explore (the second one away from the goal), step 2
+    # explores on with a goal region held but no way to it yet, steps 3-4 approach.
+    modes = ["explore", "explore", "explore", "approach", "approach", "stop"]
+    distances = iter([6.0, 5.0, 5.5, 4.5, 3.5, 2.5])
     steps = []
-    for i, trace in enumerate(traces):
+    for i, mode in enumerate(modes):
+        trace = StepTrace(mode=mode)
+        trace.goal_xy = (9.0, 0.0) if i >= 2 else None
         obs = frame()
         obs.pose = Pose(100.0, 100.0, 0.0)  # odometry that drifted: the true pose counts
         obs.true_pose = Pose(float(i), 0.0, 0.0)
         steps.append((obs, trace))
-    distances = iter([7.0, 6.0, 5.0, 4.0, 3.0])
-    ev = run_collector(steps, distance=lambda: next(distances)).finish(False, "max_steps")
-    assert ev.search_steps == 3
+    ev = run_collector(steps, distance=lambda: next(distances)).finish(False, "agent_stop")
     assert ev.search_path_length == pytest.approx(3.0)
-    assert ev.distance_when_goal_held == 4.0
+    assert ev.search_progress == pytest.approx(1.5)  # 6.0 -> 4.5, over a 0.5 m detour
+    assert ev.approach_path_length == pytest.approx(2.0)
+    assert ev.approach_progress == pytest.approx(2.0)
     assert EpisodeEvidence.from_json(ev.as_json()) == ev
 
 
-def test_collector_that_never_held_a_goal_region_counts_the_whole_path_as_search():
+@pytest.mark.parametrize("distance", [lambda: None, iter([3.0, float("inf"), 2.0]).__next__])
+def test_collector_leaves_progress_unknown_where_the_env_lost_the_distance(distance):
     steps = []
     for i in range(3):
         obs = frame()
         obs.pose = Pose(0.0, 0.5 * i, 0.0)  # no true pose: odometry is the path
-        steps.append((obs, StepTrace()))
-    ev = run_collector(steps, distance=lambda: None).finish(False, "max_steps")
-    assert ev.search_steps is None and ev.distance_when_goal_held is None
-    assert ev.search_path_length == pytest.approx(1.0)
+        steps.append((obs, StepTrace(mode="explore")))
+    ev = run_collector(steps, distance=distance).finish(False, "max_steps")
+    assert ev.search_path_length == pytest.approx(1.0) and ev.approach_path_length == 0.0
+    assert ev.search_progress is None and ev.approach_progress is None

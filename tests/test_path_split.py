@@ -11,13 +11,14 @@ from effinav.eval.report import render_report
 from effinav.eval.summary import summarize_run
 
 
-def line(episode: str, success=True, path=10.0, start=6.0, searched=7.0, held=3.0,
-         end=0.0, steps=40, spl=None) -> dict:
-    """A result line: ``start`` m from the goal, ``path`` m driven, the goal region first
-    held after ``searched`` m at ``held`` m from the goal (``held=None``: the env did not
-    know the distance)."""
-    evidence = {"search_steps": steps, "search_path_length": searched,
-                "distance_when_goal_held": held, "distance_to_goal_at_end": end}
+def line(episode: str, success=True, start=6.0, searched=7.0, search_progress=3.0,
+         approached=3.0, approach_progress=3.0, spl=None) -> dict:
+    """A result line, ``start`` m from the goal: ``searched`` m of searching moves brought it
+    ``search_progress`` m nearer, ``approached`` m of approach the rest of the way (None:
+    the env did not know the distance)."""
+    evidence = {"search_path_length": searched, "search_progress": search_progress,
+                "approach_path_length": approached, "approach_progress": approach_progress}
+    path = searched + approached
     if spl is None:
         spl = start / max(path, start) if success else 0.0
     return {"episode_id": episode, "scene_id": "s", "goal": "bed", "success": success,
@@ -25,28 +26,27 @@ def line(episode: str, success=True, path=10.0, start=6.0, searched=7.0, held=3.
             "failure": None if success else "Timeout", "vlm_calls": 4, "evidence": evidence}
 
 
-def test_one_episode_splits_into_searching_and_approaching_progress():
-    # 7 m of search brought it from 6 m to 3 m away; 3 m of approach covered the last 3 m.
+def test_one_episode_splits_into_searching_and_approaching():
     assert episode_split(line("a")) == (7.0, 3.0, 3.0, 3.0)
 
 
 def test_the_two_excesses_add_up_to_the_paths_excess_over_the_shortest():
-    lines = [line("a"), line("b", path=12.5, start=4.0, searched=2.0, held=5.0),
-             line("c", path=5.0, start=5.0, searched=1.0, held=4.0)]
+    lines = [line("a"), line("b", start=4.0, searched=2.0, search_progress=-1.0,
+                              approached=10.5, approach_progress=5.0),
+             line("c", start=5.0, searched=1.0, search_progress=1.0, approached=4.0,
+                  approach_progress=4.0)]
     split = path_split(lines)
     assert split.episodes == 3
     total_excess = sum(x["path_length"] - x["geodesic_distance"] for x in lines)
     assert split.search_excess + split.approach_excess == pytest.approx(total_excess)
-    # b's search led away from the goal (4 m -> 5 m): negative progress, all excess
-    assert episode_split(lines[1])[:2] == (2.0, -1.0)
     assert split.search_driven == pytest.approx(10.0)
-    assert split.approach_progress == pytest.approx(3.0 + 5.0 + 4.0)
+    assert split.search_progress == pytest.approx(3.0)  # b's search led 1 m away
+    assert split.approach_excess == pytest.approx(5.5)
 
 
 @pytest.mark.parametrize("bad", [
     line("failed", success=False),
-    line("no distance", held=None),          # a real robot: the env knows no distance
-    line("never held", steps=None),          # no goal region: nothing to split at
+    line("no distance", search_progress=None, approach_progress=None),  # a real robot
     {"episode_id": "old", "scene_id": "s", "success": True, "spl": 0.5, "path_length": 8.0,
      "geodesic_distance": 4.0, "evidence": {"vlm_errors": 0}},  # written before the split
 ])
@@ -56,13 +56,9 @@ def test_lines_the_split_cannot_apply_to_are_left_out(bad):
     assert path_split([bad, line("a")]).episodes == 1
 
 
-def test_a_stop_short_of_the_success_region_is_not_counted_as_approach_progress():
-    # in-room scoring: the success region may lie a little further than where it stopped
-    assert episode_split(line("a", end=0.5))[3] == 2.5
-
-
 def test_summary_and_report_carry_the_split():
-    lines = [line("a"), line("b", path=6.0, start=6.0, searched=2.0, held=4.0)]
+    lines = [line("a"), line("b", searched=2.0, search_progress=2.0, approached=4.0,
+                             approach_progress=4.0)]
     summary = summarize_run(lines, {"agent": "effinav", "vlm": "oracle", "max_steps": 500})
     assert PathSplit.from_json(summary["path_split"]) == path_split(lines)
     report = render_report(summary)
@@ -73,8 +69,7 @@ def test_summary_and_report_carry_the_split():
 
 
 def test_compare_splits_both_runs_over_the_episodes_both_succeeded_in():
-    frontier = [line("a", path=14.0, searched=11.0), line("b", path=8.0, searched=5.0),
-                line("c", success=False)]
+    frontier = [line("a", searched=11.0), line("b", searched=5.0), line("c", success=False)]
     effinav = [line("a"), line("b", success=False), line("c")]
     text = compare_runs("frontier", frontier, "effinav", effinav)
     assert "Where the path went, on the 1 episodes both succeeded in." in text

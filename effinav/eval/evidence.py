@@ -63,15 +63,19 @@ class EpisodeEvidence:
     bumps_forgotten: int = 0
     """Times the agent forgot its collision marks with nothing left reachable: a Constraint
     Map failure with these is often an obstacle the camera cannot see, bumped again."""
-    search_steps: int | None = None
-    """Steps before the agent first held a goal region (it was searching until then); None:
-    it never held one."""
     search_path_length: float = 0.0
-    """Metres driven while searching: up to that step, or the whole way when it never came."""
-    distance_when_goal_held: float | None = None
-    """Geodesic metres to the success region at that step, when the env knows. With it a
-    path splits into searching and approaching, each against the progress it made toward
-    the goal (effinav.eval.path_split): which of the two wasted the metres SPL lost."""
+    """Metres driven while searching: every move made in a step whose mode was not
+    ``approach`` (spinning, exploring, also while a goal region was held with no way to it
+    yet)."""
+    approach_path_length: float = 0.0
+    """Metres driven in ``approach`` steps: on a planned path to the goal region."""
+    search_progress: float | None = 0.0
+    """Geodesic metres toward the success region that the searching moves made (negative
+    where they led away); None where the env did not know the distance at every step. With
+    ``approach_progress`` a path splits into what each phase wasted (effinav.eval.path_split):
+    exploration decisions, or the approach both agents share."""
+    approach_progress: float | None = 0.0
+    """The same for the approaching moves."""
     vlm_errors: int = 0
     """VLM questions that got no answer at all (server down, timeouts after retries): the
     agent fell back to the nearest frontier, so many of them mean the run did not measure
@@ -106,7 +110,8 @@ class EvidenceCollector:
         self._goal_index = category_index(name) if name is not None else None
         self._last: StepTrace | None = None
         self._fed: set[str] = set()
-        self._pose: Pose | None = None
+        self._before: tuple[Pose, float | None, str] | None = None
+        """Pose, distance and mode of the last step: its action made the move seen next."""
         self.evidence = EpisodeEvidence(goal=name or goal, success=None, stop_reason="")
 
     def __call__(self, step: int, observation: Observation, action, trace) -> None:
@@ -118,8 +123,7 @@ class EvidenceCollector:
             best = ev.min_distance_to_goal
             if finite:
                 ev.min_distance_to_goal = distance if best is None else min(best, distance)
-        if ev.search_steps is None:
-            self._follow_search(step, observation, trace, distance)
+        self._split_move(observation, trace, distance)
         if trace is None:
             return
         self._last = trace
@@ -149,19 +153,30 @@ class EvidenceCollector:
             ev.committed = self._last.goal_xy is not None
         return ev
 
-    def _follow_search(self, step: int, observation: Observation, trace: StepTrace | None,
-                       distance: float | None) -> None:
-        """Add the last move to the searching path, and end the search at the first step that
-        holds a goal region. Positions are the true ones where the env knows them (the path
-        SPL is scored on), else odometry."""
+    def _split_move(self, observation: Observation, trace: StepTrace | None,
+                    distance: float | None) -> None:
+        """Add the move since the last step, and the progress it made toward the goal, to
+        the phase of the step that made it. Positions are the true ones where the env knows
+        them (the path SPL is scored on), else odometry."""
+        ev = self.evidence
         pose = observation.true_pose or observation.pose
-        if self._pose is not None:
-            self.evidence.search_path_length += pose.distance_to(self._pose)
-        self._pose = pose
-        if trace is not None and trace.goal_xy is not None:
-            self.evidence.search_steps = step
-            if distance is not None and math.isfinite(distance):
-                self.evidence.distance_when_goal_held = distance
+        known = distance if distance is not None and math.isfinite(distance) else None
+        if known is None:
+            ev.search_progress = ev.approach_progress = None
+        if self._before is not None:
+            last_pose, last_distance, last_mode = self._before
+            approach = last_mode == "approach"
+            moved = pose.distance_to(last_pose)
+            progress = None if known is None or last_distance is None else last_distance - known
+            if approach:
+                ev.approach_path_length += moved
+                if ev.approach_progress is not None and progress is not None:
+                    ev.approach_progress += progress
+            else:
+                ev.search_path_length += moved
+                if ev.search_progress is not None and progress is not None:
+                    ev.search_progress += progress
+        self._before = (pose, known, trace.mode if trace is not None else "explore")
 
     # -- ground truth ---------------------------------------------------------------------
     def _goal_pixels(self, observation: Observation) -> np.ndarray | None:

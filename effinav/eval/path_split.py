@@ -1,14 +1,15 @@
-"""Where a run's metres went: searching for the goal, or approaching it once found.
+"""Where a run's metres went: searching for the goal, or approaching it.
 
-SPL is lost to the metres a path drives beyond the shortest one. Each successful episode's path
-splits at the first step the agent held a goal region (effinav.eval.evidence): before it the
-agent was searching, the part of the run a VLM's exploration decisions steer; after it, it was
-approaching, which depth, A* and the stop rule do alone. Each part is set against the progress
-it made toward the goal by geodesic distance (the start's distance less the distance when the
-goal was first held; then that distance less the one at the end), so the two excesses add up
-to the path's whole excess over the shortest path. A search that led away from the goal made
-negative progress. Episodes whose env does not know the distance (a real robot) are left out,
-and so are failures, whose SPL is 0 however they drove.
+SPL is lost to the metres a path drives beyond the shortest one. Each move of an episode
+belongs to the mode of the step that made it (effinav.eval.evidence): ``approach`` moves drive
+a planned path to the goal region, which depth, A* and the stop rule do alone and both agents
+share; every other move is searching (spinning, exploring, also exploring on while a goal
+region is known but no way to it is), which the exploration decisions steer: the VLM's, or
+the nearest frontier. Each phase is set against the progress its moves made toward the goal by
+geodesic distance, so the two excesses add up to the path's whole excess over the distance
+it covered; a search that led away from the goal made negative progress. Episodes whose env
+does not know the distance (a real robot) are left out, and so are failures, whose SPL is 0
+however they drove.
 """
 
 from __future__ import annotations
@@ -51,15 +52,11 @@ def episode_split(line: dict) -> tuple[float, float, float, float] | None:
     line, in metres; None for a failure, or where the line lacks what the split needs (an
     env without distances, a results file written before the split existed)."""
     evidence = line.get("evidence") or {}
-    held = evidence.get("distance_when_goal_held")
-    if not line.get("success") or held is None or evidence.get("search_steps") is None:
+    keys = ("search_path_length", "search_progress", "approach_path_length",
+            "approach_progress")
+    if not line.get("success") or any(evidence.get(k) is None for k in keys):
         return None
-    path, start = float(line.get("path_length") or 0.0), line.get("geodesic_distance")
-    if start is None:
-        return None
-    end = evidence.get("distance_to_goal_at_end") or 0.0
-    searched = min(float(evidence["search_path_length"]), path)
-    return searched, float(start) - held, path - searched, held - end
+    return tuple(float(evidence[k]) for k in keys)
 
 
 def path_split(lines: list[dict]) -> PathSplit | None:

@@ -73,10 +73,11 @@ def render_report(summary: dict) -> str:
     return "\n".join(out) + "\n"
 
 
-SPLIT_NOTE = ("Each success's path, split at the first step the agent held a goal region: "
-              "searching before it, approaching after it, each set against the progress it made "
-              "toward the goal by geodesic distance. The excesses are the metres SPL lost: "
-              "searching is where exploration decisions (the VLM's) spend them.")
+SPLIT_NOTE = ("Each success's moves, split by the mode of the step that made them: "
+              "approaching (driving a planned path to the goal region) or searching (all "
+              "else), each set against the progress it made toward the goal by geodesic "
+              "distance. The excesses are the metres SPL lost: searching is where exploration "
+              "decisions (the VLM's) spend them.")
 
 
 def split_table(rows: list[tuple[str, PathSplit]]) -> list[str]:
