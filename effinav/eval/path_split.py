@@ -3,9 +3,9 @@
 SPL is lost to the metres a path drives beyond the shortest one. Each move of an episode
 belongs to the mode of the step that made it (effinav.eval.evidence): ``approach`` moves drive
 a planned path to the goal region, which depth, A* and the stop rule do alone and both agents
-share; every other move is searching (spinning, exploring, also exploring on while a goal
-region is known but no way to it is), which the exploration decisions steer: the VLM's, or
-the nearest frontier. Each phase is set against the progress its moves made toward the goal by
+share. Every other move is searching (exploring, also exploring on while a goal region is
+known but the map holds no way to it yet), which the exploration decisions steer: the VLM's,
+or the nearest frontier's. Each phase is set against the progress its moves made toward the goal by
 geodesic distance, so the two excesses add up to the path's whole excess over the distance
 it covered; a search that led away from the goal made negative progress. Episodes whose env
 does not know the distance (a real robot) are left out, and so are failures, whose SPL is 0

@@ -1,8 +1,9 @@
 """``report.md``: a run's summary as the paper's tables, in percent as the paper prints them.
 
 Tables: the baseline comparison (method | episodes | SR | SPL | EoS), the per-scene table
-(scene | episodes | SR | SPL | EoS, with an Avg row), EoS across scenes, per category, and
-the failure causes overall and by category. The PNG plots sit beside it and are linked.
+(scene | episodes | SR | SPL | EoS, with an Avg row), EoS across scenes, per category, where
+the path went (searching or approaching), and the failure causes overall and by category.
+The PNG plots sit beside it and are linked.
 """
 
 from __future__ import annotations
@@ -76,8 +77,8 @@ def render_report(summary: dict) -> str:
 SPLIT_NOTE = ("Each success's moves, split by the mode of the step that made them: "
               "approaching (driving a planned path to the goal region) or searching (all "
               "else), each set against the progress it made toward the goal by geodesic "
-              "distance. The excesses are the metres SPL lost: searching is where exploration "
-              "decisions (the VLM's) spend them.")
+              "distance. The excesses are the metres SPL lost; searching is where the exploration "
+              "decisions spend them.")
 
 
 def split_table(rows: list[tuple[str, PathSplit]]) -> list[str]:
