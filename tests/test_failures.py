@@ -280,8 +280,10 @@ def test_collector_splits_each_move_by_the_mode_of_the_step_that_made_it():
     assert EpisodeEvidence.from_json(ev.as_json()) == ev
 
 
-@pytest.mark.parametrize("distance", [lambda: None, iter([3.0, float("inf"), 2.0]).__next__])
-def test_collector_leaves_progress_unknown_where_the_env_lost_the_distance(distance):
+@pytest.mark.parametrize("samples", [[None, None, None], [3.0, float("inf"), 2.0]],
+                         ids=["no distance", "lost mid-episode"])
+def test_collector_leaves_progress_unknown_where_the_env_lost_the_distance(samples):
+    distance = iter(samples).__next__
     steps = []
     for i in range(3):
         obs = frame()
