@@ -140,11 +140,11 @@ class Navigator:
         saying so once; every plan tries the cells in sight first again. Cells in sight that
         are only unreachable for now waive nothing: the robot explores on, as for any target
         it has no path to."""
-        self.sight_waived = False
-        target = self.target_mask(topdown, free)
-        if self.in_sight and not target.any():
-            self.sight_waived = True
-            target = self.target_mask(topdown, free)
+        within = self.reach_mask(topdown, free)
+        target = within & self.sight(topdown) if self.in_sight else within
+        self.sight_waived = self.in_sight and not target.any()
+        if self.sight_waived:
+            target = within
         path = plan(topdown, (pose.x, pose.y), target, body_radius=self.body_radius, free=free)
         if self.sight_waived:
             if path is None:
@@ -171,17 +171,22 @@ class Navigator:
                     reach: float | None = None) -> np.ndarray:
         """Traversable cells within ``reach`` (default: the target's; less half a cell) of a
         target point (and, ``in_sight``, in sight of one that near)."""
-        spec = topdown.spec
-        mask = spec.mask_of(self.points).astype(np.uint8)
-        reach = self.reach if reach is None else reach
-        radius = reach_cells(reach, spec.resolution)
-        if radius > 0:
-            kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
-            mask = cv2.dilate(mask, kernel)
-        mask = mask.astype(bool) & free
+        mask = self.reach_mask(topdown, free, reach)
         if self.looks:
             mask &= self.sight(topdown, reach)
         return mask
+
+    def reach_mask(self, topdown: TopDownMap, free: np.ndarray,
+                   reach: float | None = None) -> np.ndarray:
+        """Traversable cells within ``reach`` (default: the target's; less half a cell) of a
+        target point in a straight line, walls or not."""
+        spec = topdown.spec
+        mask = spec.mask_of(self.points).astype(np.uint8)
+        radius = reach_cells(self.reach if reach is None else reach, spec.resolution)
+        if radius > 0:
+            kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+            mask = cv2.dilate(mask, kernel)
+        return mask.astype(bool) & free
 
     def sight(self, topdown: TopDownMap, reach: float | None = None) -> np.ndarray:
         """bool [row, col]: cells in sight of a target cell no further than ``reach``
