@@ -85,6 +85,9 @@ def test_the_stop_behind_the_wall_counts_only_without_stop_in_sight(toilet_map, 
     bathroom = np.zeros_like(mask)  # x > 3.8: east of the wall between
     bathroom[:, topdown.spec.to_cell(3.8, 0.0)[1]:] = True
     assert (mask & bathroom).sum() == (plain & bathroom).sum() > 50
+    # a line-of-sight field computed further out (the relaxed stop's) gives the same mask
+    wider = navigator.sight_distance(topdown, 0.9)
+    assert np.array_equal(navigator.target_mask(topdown, free, seen=wider), mask)
     if in_sight:  # every bedroom cell is gone, and the robot is told why it drives on
         assert not (mask & ~bathroom).any()
         trace = StepTrace()

@@ -337,15 +337,16 @@ class ExploringAgent(Agent):
         goal = spec.mask_of(self.goal_xy)
         if start is None or not goal.any():
             return
-        # Only cells nearer than the plain stop can save driving: search no further than it.
-        within = nav.target_mask(self.map, free, cfg.reach_distance)
-        drive, near = distance_map_until(free, start, within)
-        drive, near = drive * spec.resolution, near * spec.resolution
-        reachable = np.isfinite(drive)
         if nav.looks:  # how far the nearest goal point in sight is: none behind a wall
             cells_away = nav.sight_distance(self.map, cfg.stop_distance_max)
         else:
             cells_away = cv2.distanceTransform((~goal).astype(np.uint8), cv2.DIST_L2, 5)
+        # Only cells nearer than the plain stop can save driving: search no further than it.
+        within = nav.target_mask(self.map, free, cfg.reach_distance,
+                                 seen=cells_away if nav.looks else None)
+        drive, near = distance_map_until(free, start, within)
+        drive, near = drive * spec.resolution, near * spec.resolution
+        reachable = np.isfinite(drive)
         # The reach whose target mask (Navigator.target_mask) just includes each cell.
         reach_for = (np.ceil(cells_away) + 0.5 + 1e-6) * spec.resolution
         options = reachable & (reach_for <= cfg.stop_distance_max)

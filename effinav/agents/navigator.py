@@ -167,13 +167,14 @@ class Navigator:
         inside = 0 <= row < sight.shape[0] and 0 <= col < sight.shape[1]
         return bool(inside and sight[row, col])
 
-    def target_mask(self, topdown: TopDownMap, free: np.ndarray,
-                    reach: float | None = None) -> np.ndarray:
+    def target_mask(self, topdown: TopDownMap, free: np.ndarray, reach: float | None = None,
+                    seen: np.ndarray | None = None) -> np.ndarray:
         """Traversable cells within ``reach`` (default: the target's; less half a cell) of a
-        target point (and, ``in_sight``, in sight of one that near)."""
+        target point (and, ``in_sight``, in sight of one that near; ``seen``: a
+        :meth:`sight_distance` field already computed out to ``reach`` or further)."""
         mask = self.reach_mask(topdown, free, reach)
         if self.looks:
-            mask &= self.sight(topdown, reach)
+            mask &= self.sight(topdown, reach, seen)
         return mask
 
     def reach_mask(self, topdown: TopDownMap, free: np.ndarray,
@@ -188,13 +189,17 @@ class Navigator:
             mask = cv2.dilate(mask, kernel)
         return mask.astype(bool) & free
 
-    def sight(self, topdown: TopDownMap, reach: float | None = None) -> np.ndarray:
+    def sight(self, topdown: TopDownMap, reach: float | None = None,
+              seen: np.ndarray | None = None) -> np.ndarray:
         """bool [row, col]: cells in sight of a target cell no further than ``reach``
         (default: the target's), give or take the cell the dilation of :meth:`target_mask`
-        rounds by, so that where no wall stands near, this takes nothing from it."""
+        rounds by, so that where no wall stands near, this takes nothing from it. ``seen``
+        is a :meth:`sight_distance` field out to ``reach`` or further, when one is at hand:
+        a field's distances do not depend on how far out it was computed."""
         reach = self.reach if reach is None else reach
-        cells = reach_cells(reach, topdown.spec.resolution)
-        return self.sight_distance(topdown, reach) <= cells + 1
+        if seen is None:
+            seen = self.sight_distance(topdown, reach)
+        return seen <= reach_cells(reach, topdown.spec.resolution) + 1
 
     def sight_distance(self, topdown: TopDownMap, reach: float) -> np.ndarray:
         """float [row, col]: cells from each cell to the nearest target cell in a straight
