@@ -127,7 +127,9 @@ def wait_for_content(page, shot: Path) -> np.ndarray:
     """Screenshot until the viewer has drawn a busy frame that stopped changing much."""
     deadline, previous = time.monotonic() + LOAD_S, None
     while True:
-        page.screenshot(path=str(shot))
+        # Playwright's own 30 s limit per screenshot (it waits for the fonts) was once
+        # exceeded on a loaded 2-core machine; the viewer's load allowance applies instead.
+        page.screenshot(path=str(shot), timeout=LOAD_S * 1000)
         image = cv2.imread(str(shot))
         settled = previous is not None and np.abs(image.astype(int) - previous).mean() < 1.0
         if (settled and colour_count(image) > 200) or time.monotonic() > deadline:
