@@ -35,6 +35,11 @@ EVENT_KINDS = (
 )
 """The anomaly and state-change kinds an agent may report; `effinav inspect` lists them."""
 
+FALLBACK_PREFIX = "fallback: "
+"""How an ``explore`` step's reason starts while the agent drives to the nearest frontier
+because its decision loop accepted nothing (``frontier_fallback``): the evaluation counts the
+metres of those steps apart (effinav.eval.path_split), since no VLM chose them."""
+
 
 @dataclass
 class Event:

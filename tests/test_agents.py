@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 from app.logger import MAP_CLASSES, map_classes
 from app.runner import run_episode
@@ -16,6 +17,7 @@ from effinav.agents.effinav_agent import EffiNavAgent
 from effinav.agents.frontier import FrontierAgent
 from effinav.envs.sim_env import SimEnv
 from effinav.episodes import make_episodes
+from effinav.eval.evidence import EvidenceCollector
 from effinav.eval.failures import EXPLORED_ALL
 from effinav.perception.gt_detector import GroundTruthDetector
 from effinav.sim.house import Box, HouseObject
@@ -34,7 +36,7 @@ def generated_episode(seed: int, goal: str = "bed"):
     return house, episode
 
 
-def run(agent, house, episode, max_steps=400, traces=None):
+def run(agent, house, episode, max_steps=400, traces=None, on_step=None):
     env = SimEnv(house)
     if traces is not None:
         original = agent.act
@@ -47,7 +49,7 @@ def run(agent, house, episode, max_steps=400, traces=None):
         agent.act = act
     return run_episode(env, agent, episode, goal=episode.object_category,
                        episode_id=episode.episode_id, scene_id=episode.scene_id,
-                       max_steps=max_steps)
+                       max_steps=max_steps, on_step=on_step)
 
 
 def oracle_for(house):
@@ -108,11 +110,17 @@ def test_rejections_fall_back_to_the_nearest_frontier(tmp_path):
     house, episode = generated_episode(6)
     traces = []
     agent = EffiNavAgent(ReplayVLM(answers), GroundTruthDetector())
-    run(agent, house, episode, max_steps=60, traces=traces)
+    collector = EvidenceCollector("bed")
+    run(agent, house, episode, max_steps=60, traces=traces, on_step=collector)
     kinds = [e.kind for t in traces for e in t.events]
     assert "all_rejected" in kinds and "frontier_fallback" in kinds
     checks = [e for t in traces for e in t.exchanges if e.module == "check"]
     assert checks and all(e.parsed is False for e in checks)
+    # No VLM chose any of the search, so the evaluation counts all of it as fallback metres.
+    evidence = collector.finish(None, "max_steps")
+    assert evidence.fallbacks == kinds.count("frontier_fallback")
+    assert evidence.fallback_path_length > 1.0
+    assert evidence.fallback_path_length == pytest.approx(evidence.search_path_length)
 
 
 def test_exhausted_replay_file_falls_back_and_the_run_goes_on(tmp_path):

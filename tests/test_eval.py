@@ -129,8 +129,10 @@ def test_each_success_splits_its_path_into_searching_and_approaching(first_run):
             x["path_length"])
         assert ev["search_progress"] + ev["approach_progress"] == pytest.approx(
             x["geodesic_distance"])  # from the start to the success region
+        assert ev["fallbacks"] == 0 and ev["fallback_path_length"] == 0.0  # no decision loop
     split = PathSplit.from_json(summary["path_split"])
     assert split == path_split(lines) and split.episodes == len(successes)
+    assert split.fallback_driven == 0.0
     assert split.search_excess + split.approach_excess == pytest.approx(
         sum(x["path_length"] - x["geodesic_distance"] for x in successes))
     assert "## Where the path went" in (out / "report.md").read_text()

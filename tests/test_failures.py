@@ -19,7 +19,7 @@ from effinav.eval.failures import (
 )
 from effinav.perception.gt_detector import GroundTruthDetectorConfig
 from effinav.sim.categories import category_index
-from effinav.trace import Detection, StepTrace
+from effinav.trace import FALLBACK_PREFIX, Detection, StepTrace
 from effinav.types import CameraIntrinsics, Observation, Pose
 from effinav.vlm.base import VQAExchange
 
@@ -260,14 +260,18 @@ def test_sofa_pixels_are_not_the_bed():
 
 
 def test_collector_splits_each_move_by_the_mode_of_the_step_that_made_it():
-    # Five 1 m moves east. Steps 0-1 explore (the second one away from the goal), step 2
-    # explores on with a goal region held but no way to it yet, steps 3-4 approach.
+    # Five 1 m moves east. Steps 0-1 explore (the second one, to a fallback frontier, away
+    # from the goal), step 2 explores on with a goal region held but no way to it yet, steps
+    # 3-4 approach.
     modes = ["explore", "explore", "explore", "approach", "approach", "stop"]
     distances = iter([6.0, 5.0, 5.5, 4.5, 3.5, 2.5])
     steps = []
     for i, mode in enumerate(modes):
         trace = StepTrace(mode=mode)
         trace.goal_xy = (9.0, 0.0) if i >= 2 else None
+        if i == 1:
+            trace.reason = f"{FALLBACK_PREFIX}frontier at (2.0, 0.0)"
+            trace.event("frontier_fallback", "going to the nearest frontier")
         obs = frame()
         obs.pose = Pose(100.0, 100.0, 0.0)  # odometry that drifted: the true pose counts
         obs.true_pose = Pose(float(i), 0.0, 0.0)
@@ -277,6 +281,8 @@ def test_collector_splits_each_move_by_the_mode_of_the_step_that_made_it():
     assert ev.search_progress == pytest.approx(1.5)  # 6.0 -> 4.5, over a 0.5 m detour
     assert ev.approach_path_length == pytest.approx(2.0)
     assert ev.approach_progress == pytest.approx(2.0)
+    assert ev.fallback_path_length == pytest.approx(1.0)  # a share of the search
+    assert ev.fallback_progress == pytest.approx(-0.5) and ev.fallbacks == 1
     assert EpisodeEvidence.from_json(ev.as_json()) == ev
 
 
@@ -292,3 +298,4 @@ def test_collector_leaves_progress_unknown_where_the_env_lost_the_distance(sampl
     ev = run_collector(steps, distance=distance).finish(False, "max_steps")
     assert ev.search_path_length == pytest.approx(1.0) and ev.approach_path_length == 0.0
     assert ev.search_progress is None and ev.approach_progress is None
+    assert ev.fallback_progress is None

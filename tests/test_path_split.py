@@ -1,5 +1,6 @@
 """Where a run's metres went (effinav.eval.path_split): the split of each success's path into
-searching and approaching, summed, and shown in the report and in --compare."""
+searching and approaching (and, of the search, the part driven on fallbacks), summed, and
+shown in the report and in --compare."""
 
 from __future__ import annotations
 
@@ -12,12 +13,15 @@ from effinav.eval.summary import summarize_run
 
 
 def line(episode: str, success=True, start=6.0, searched=7.0, search_progress=3.0,
-         approached=3.0, approach_progress=3.0, spl=None) -> dict:
+         approached=3.0, approach_progress=3.0, spl=None, fallback=(1.0, 0.5)) -> dict:
     """A result line, ``start`` m from the goal: ``searched`` m of searching moves brought it
     ``search_progress`` m nearer, ``approached`` m of approach the rest of the way (None:
-    the env did not know the distance)."""
+    the env did not know the distance). ``fallback``: (driven, progress) of the search on
+    fallback frontiers; None for a line written before those fields existed."""
     evidence = {"search_path_length": searched, "search_progress": search_progress,
                 "approach_path_length": approached, "approach_progress": approach_progress}
+    if fallback is not None:
+        evidence.update(fallback_path_length=fallback[0], fallback_progress=fallback[1])
     path = searched + approached
     if spl is None:
         spl = start / max(path, start) if success else 0.0
@@ -27,7 +31,17 @@ def line(episode: str, success=True, start=6.0, searched=7.0, search_progress=3.
 
 
 def test_one_episode_splits_into_searching_and_approaching():
-    assert episode_split(line("a")) == (7.0, 3.0, 3.0, 3.0)
+    assert episode_split(line("a")) == (7.0, 3.0, 3.0, 3.0, 1.0, 0.5)
+
+
+def test_the_fallback_share_sums_where_every_line_has_it():
+    split = path_split([line("a"), line("b", fallback=(2.5, -1.0))])
+    assert (split.fallback_driven, split.fallback_progress) == (3.5, -0.5)
+    assert split.fallback_excess == pytest.approx(4.0)
+    older = path_split([line("a"), line("b", fallback=None)])  # a run resumed across versions
+    assert older.episodes == 2 and older.search_driven == pytest.approx(14.0)
+    assert older.fallback_driven is None and older.fallback_excess is None
+    assert PathSplit.from_json(older.as_json()) == older
 
 
 def test_the_two_excesses_add_up_to_the_paths_excess_over_the_shortest():
@@ -63,17 +77,20 @@ def test_summary_and_report_carry_the_split():
     assert PathSplit.from_json(summary["path_split"]) == path_split(lines)
     report = render_report(summary)
     assert "## Where the path went" in report
-    assert "| effinav + oracle | 2 | 9.0 | 5.0 | 4.0 | 7.0 | 7.0 | 0.0 |" in report
+    assert "| effinav + oracle | 2 | 9.0 | 5.0 | 4.0 | 2.0 | 1.0 | 7.0 | 7.0 | 0.0 |" in report
+    older = render_report(summarize_run([line("a", fallback=None)], {"agent": "effinav"}))
+    assert "| effinav | 1 | 7.0 | 3.0 | 4.0 | - | - | 3.0 | 3.0 | 0.0 |" in older
     old = summarize_run([{**x, "evidence": {}} for x in lines], {"agent": "frontier"})
     assert old["path_split"] is None and "Where the path went" not in render_report(old)
 
 
 def test_compare_splits_both_runs_over_the_episodes_both_succeeded_in():
-    frontier = [line("a", searched=11.0), line("b", searched=5.0), line("c", success=False)]
+    frontier = [line(k, searched=s, success=ok, fallback=(0.0, 0.0))
+                for k, s, ok in (("a", 11.0, True), ("b", 5.0, True), ("c", 7.0, False))]
     effinav = [line("a"), line("b", success=False), line("c")]
     text = compare_runs("frontier", frontier, "effinav", effinav)
     assert "Where the path went, on the 1 episodes both succeeded in." in text
-    assert "| A | 1 | 11.0 | 3.0 | 8.0 | 3.0 | 3.0 | 0.0 |" in text
-    assert "| B | 1 | 7.0 | 3.0 | 4.0 | 3.0 | 3.0 | 0.0 |" in text
+    assert "| A | 1 | 11.0 | 3.0 | 8.0 | 0.0 | 0.0 | 3.0 | 3.0 | 0.0 |" in text
+    assert "| B | 1 | 7.0 | 3.0 | 4.0 | 1.0 | 0.5 | 3.0 | 3.0 | 0.0 |" in text
     assert "Where the path went" not in compare_runs(
         "old", [{**x, "evidence": {}} for x in frontier], "effinav", effinav)

@@ -40,7 +40,7 @@ from effinav.perception.candidates import prune_explored
 from effinav.perception.check_image import render_check_image
 from effinav.planning.astar import distance_map
 from effinav.planning.freespace import snap_to_free
-from effinav.trace import NotOffered, StepTrace
+from effinav.trace import FALLBACK_PREFIX, NotOffered, StepTrace
 from effinav.types import Action, Observation
 from effinav.vlm.true_frame_map import TrueFrameMap
 from effinav.vlm.vqa import ask_choice, ask_yes_no
@@ -125,7 +125,7 @@ class EffiNavAgent(ExploringAgent):
         fallback = self.nearest_frontier_target(observation, free, trace)
         if fallback is not None:
             trace.event("frontier_fallback", f"going to the nearest frontier: {fallback.reason}")
-            fallback.reason = f"fallback: {fallback.reason}"
+            fallback.reason = f"{FALLBACK_PREFIX}{fallback.reason}"
         return fallback
 
     def look_around_first(self, observation: Observation) -> bool:

@@ -18,7 +18,7 @@ import numpy as np
 
 from effinav.perception.gt_detector import GroundTruthDetectorConfig
 from effinav.sim.categories import canonical_category, category_index
-from effinav.trace import StepTrace
+from effinav.trace import FALLBACK_PREFIX, StepTrace
 from effinav.types import Observation, Pose
 
 
@@ -76,6 +76,14 @@ class EpisodeEvidence:
     exploration decisions, or the approach both agents share."""
     approach_progress: float | None = 0.0
     """The same for the approaching moves."""
+    fallback_path_length: float = 0.0
+    """Of ``search_path_length``, the metres driven to a nearest frontier that EffiNav fell
+    back to because its decision loop accepted no region (reason ``FALLBACK_PREFIX``): search
+    no VLM chose. Always 0 for an agent without a decision loop."""
+    fallback_progress: float | None = 0.0
+    """The progress those moves made, as ``search_progress``."""
+    fallbacks: int = 0
+    """Decisions that ended in that fallback (``frontier_fallback`` events)."""
     vlm_errors: int = 0
     """VLM questions that got no answer at all (server down, timeouts after retries): the
     agent fell back to the nearest frontier, so many of them mean the run did not measure
@@ -111,7 +119,8 @@ class EvidenceCollector:
         self._last: StepTrace | None = None
         self._fed: set[str] = set()
         self._before: tuple[Pose, float | None, str] | None = None
-        """Pose, distance and mode of the last step: its action made the move seen next."""
+        """Pose, distance and phase (``_phase``) of the last step: its action made the move
+        seen next."""
         self.evidence = EpisodeEvidence(goal=name or goal, success=None, stop_reason="")
 
     def __call__(self, step: int, observation: Observation, action, trace) -> None:
@@ -132,6 +141,7 @@ class EvidenceCollector:
         ev.collision_events += kinds.count("collision")
         ev.bumps_forgotten += kinds.count("bumps_forgotten")
         ev.vlm_errors += kinds.count("vlm_error")
+        ev.fallbacks += kinds.count("frontier_fallback")
         if any(d.true_category in (None, d.label) for d in trace.detections):
             ev.goal_detected_steps += 1
         if "detector_fired" in kinds or "goal_updated" in kinds:
@@ -162,13 +172,12 @@ class EvidenceCollector:
         pose = observation.true_pose or observation.pose
         known = distance if distance is not None and math.isfinite(distance) else None
         if known is None:
-            ev.search_progress = ev.approach_progress = None
+            ev.search_progress = ev.approach_progress = ev.fallback_progress = None
         if self._before is not None:
-            last_pose, last_distance, last_mode = self._before
-            approach = last_mode == "approach"
+            last_pose, last_distance, last_phase = self._before
             moved = pose.distance_to(last_pose)
             progress = None if known is None or last_distance is None else last_distance - known
-            if approach:
+            if last_phase == "approach":
                 ev.approach_path_length += moved
                 if ev.approach_progress is not None and progress is not None:
                     ev.approach_progress += progress
@@ -176,7 +185,11 @@ class EvidenceCollector:
                 ev.search_path_length += moved
                 if ev.search_progress is not None and progress is not None:
                     ev.search_progress += progress
-        self._before = (pose, known, trace.mode if trace is not None else "explore")
+            if last_phase == "fallback":
+                ev.fallback_path_length += moved
+                if ev.fallback_progress is not None and progress is not None:
+                    ev.fallback_progress += progress
+        self._before = (pose, known, _phase(trace))
 
     # -- ground truth ---------------------------------------------------------------------
     def _goal_pixels(self, observation: Observation) -> np.ndarray | None:
@@ -216,6 +229,18 @@ class EvidenceCollector:
         self.evidence.goal_offered_decisions += 1
         if _accepted_regions(trace) & showing:
             self.evidence.goal_chosen_decisions += 1
+
+
+def _phase(trace: StepTrace | None) -> str:
+    """Where the move a step makes is counted: ``approach``, ``fallback`` (searching toward a
+    frontier no VLM chose) or ``search``. A step without a trace searches."""
+    if trace is None:
+        return "search"
+    if trace.mode == "approach":
+        return "approach"
+    if trace.mode == "explore" and trace.reason.startswith(FALLBACK_PREFIX):
+        return "fallback"
+    return "search"
 
 
 def _accepted_regions(trace: StepTrace) -> set[int]:

@@ -78,17 +78,26 @@ SPLIT_NOTE = ("Each success's moves, split by the mode of the step that made the
               "approaching (driving a planned path to the goal region) or searching (all "
               "else), each set against the progress it made toward the goal by geodesic "
               "distance. The excesses are the metres SPL lost; searching is where the exploration "
-              "decisions spend them.")
+              "decisions spend them. The fallback columns are the part of the search driven to "
+              "a nearest frontier because the decision loop accepted no region: search no VLM "
+              "chose.")
 
 
 def split_table(rows: list[tuple[str, PathSplit]]) -> list[str]:
     """Searching against approaching, one row per named run (effinav.eval.path_split)."""
     return table(
         ["run", "successes", "searching: driven m", "toward the goal m", "excess m",
+         "of which on fallbacks: driven m", "excess m",
          "approaching: driven m", "toward the goal m", "excess m"],
         [[name, s.episodes, f"{s.search_driven:.1f}", f"{s.search_progress:.1f}",
-          f"{s.search_excess:.1f}", f"{s.approach_driven:.1f}", f"{s.approach_progress:.1f}",
+          f"{s.search_excess:.1f}", _metres(s.fallback_driven), _metres(s.fallback_excess),
+          f"{s.approach_driven:.1f}", f"{s.approach_progress:.1f}",
           f"{s.approach_excess:.1f}"] for name, s in rows])
+
+
+def _metres(value: float | None) -> str:
+    """One decimal, or "-" for a sum some episode could not give (an older results file)."""
+    return "-" if value is None else f"{value:.1f}"
 
 
 def _failure_tables(s: dict) -> list[str]:
