@@ -89,10 +89,10 @@ def split_table(rows: list[tuple[str, PathSplit]]) -> list[str]:
         ["run", "successes", "searching: driven m", "toward the goal m", "excess m",
          "of which on fallbacks: driven m", "excess m",
          "approaching: driven m", "toward the goal m", "excess m"],
-        [[name, s.episodes, f"{s.search_driven:.1f}", f"{s.search_progress:.1f}",
-          f"{s.search_excess:.1f}", _metres(s.fallback_driven), _metres(s.fallback_excess),
-          f"{s.approach_driven:.1f}", f"{s.approach_progress:.1f}",
-          f"{s.approach_excess:.1f}"] for name, s in rows])
+        [[name, s.episodes, *map(_metres, (
+            s.search_driven, s.search_progress, s.search_excess, s.fallback_driven,
+            s.fallback_excess, s.approach_driven, s.approach_progress, s.approach_excess))]
+         for name, s in rows])
 
 
 def _metres(value: float | None) -> str:
