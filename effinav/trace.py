@@ -31,6 +31,7 @@ EVENT_KINDS = (
     "stop_short",
     "wall_between",
     "stop_out_of_sight",
+    "stop_beyond_wall",
     "interrupted",
 )
 """The anomaly and state-change kinds an agent may report; `effinav inspect` lists them."""
