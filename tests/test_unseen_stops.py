@@ -25,7 +25,7 @@ START = Pose(0.0, 0.0, 0.0)
 BED = ((2.1, 3.02), (-0.6, 0.6), (0.0, 0.45))
 """Against the wall's face (x = 3.02), 0.92 m deep. Its top (0.45 m) is below
 ``map.wall_foot_height``, so its back edge gives the wall cells behind it their foot: the map
-holds the wall there too, as it does behind ProcTHOR's beds."""
+holds the wall behind the bed too, as it held the wall behind the bed of 3-11."""
 BOOK = np.array([[2.95, 0.0]])
 """On the bed, 7 cm from the wall: nothing on the room's side is within 0.75 m of it (the bed
 and the body's 0.25 m margin round it), the cells beyond the wall are."""
