@@ -31,7 +31,6 @@ EVENT_KINDS = (
     "stop_short",
     "wall_between",
     "stop_out_of_sight",
-    "stop_beyond_wall",
     "interrupted",
 )
 """The anomaly and state-change kinds an agent may report; `effinav inspect` lists them."""

@@ -84,9 +84,7 @@ class AgentConfig:
     line to a goal point that near crosses no wall of the map (``agent.map.wall_min_height``;
     tables and beds are seen over). Off, the stop can be behind the wall of the goal's room,
     where Habitat would score a failure (``episode.success_in_room``). Where the map holds no
-    cell in sight at all, the stop is as without it (event ``stop_out_of_sight``), on cells
-    the map has seen: the planner drives through unknown space, and the unseen cells beyond
-    a wall are no stop (event ``stop_beyond_wall`` when they are all there is). Off by
+    cell in sight at all, the stop is as without it (event ``stop_out_of_sight``). Off by
     default because every table of the README was measured without it."""
     redetect_every: int = 5
     """While approaching a found goal, re-run the detector every this many steps."""

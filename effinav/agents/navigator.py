@@ -14,8 +14,7 @@ Within ``reach`` is a straight-line distance on the map, and 0.75 m from a toile
 far side of the bathroom wall. A navigator made with ``in_sight=True`` (the goal approach under
 ``agent.stop_in_sight``) also asks for a straight line of sight over the map's walls
 (:attr:`TopDownMap.walls`; tables and beds are seen over): a cell counts only if a target cell
-within ``reach`` of it is in sight (:mod:`effinav.planning.sight`); where the map holds no
-such cell, the plain stop on cells the map has seen (:meth:`Navigator._plan`).
+within ``reach`` of it is in sight (:mod:`effinav.planning.sight`).
 """
 
 from __future__ import annotations
@@ -65,7 +64,7 @@ class Navigator:
         self._since_plan = 0
         self.sight_waived = False
         """Under ``in_sight``: the last plan found no cell in sight on the map (:meth:`_plan`)."""
-        self._told_wall = self._told_waived = self._told_beyond = False
+        self._told_wall = self._told_waived = False
 
     def set_target(self, points_xy, reach: float, label: str) -> None:
         self.points = np.asarray(points_xy, dtype=np.float64).reshape(-1, 2)
@@ -73,7 +72,7 @@ class Navigator:
         self.label = label
         self.path = None
         self.sight_waived = False
-        self._told_wall = self._told_waived = self._told_beyond = False
+        self._told_wall = self._told_waived = False
 
     def clear(self) -> None:
         self.points, self.path, self.label = None, None, ""
@@ -140,27 +139,16 @@ class Navigator:
         cannot tell that the camera sees over the wardrobe's edge), to the plain mask instead,
         saying so once; every plan tries the cells in sight first again. Cells in sight that
         are only unreachable for now waive nothing: the robot explores on, as for any target
-        it has no path to.
-
-        The plain mask keeps only cells the map has seen. Unknown space is traversable to the
-        planner (:func:`effinav.agents.exploring.plannable`), and a book on a bed against an
-        outer wall, the bed's foot 0.9 m from it, has its only cells within 0.75 m beyond that
-        wall: unseen, out of sight, and "reached" by a way round the outside of the house.
-        With none seen there is no path (event ``stop_beyond_wall``), and the robot explores on."""
+        it has no path to."""
         within = self.reach_mask(topdown, free)
         target = within & self.sight(topdown) if self.in_sight else within
         self.sight_waived = self.in_sight and not target.any()
         if self.sight_waived:
-            target = within & (topdown.free | topdown.explored)
+            target = within
         path = plan(topdown, (pose.x, pose.y), target, body_radius=self.body_radius, free=free)
         if self.sight_waived:
             if path is None:
                 self.sight_waived = False
-                if (within & ~target).any() and not self._told_beyond:
-                    self._told_beyond = True
-                    trace.event("stop_beyond_wall", f"no cell within {self.reach:.2f} m of "
-                                f"the {self.label} is in sight of it, and none the map has "
-                                "seen is reachable: no stop yet, exploring on", "INFO")
             elif not self._told_waived:
                 self._told_waived = True
                 trace.event("stop_out_of_sight", f"the map holds no cell in sight of the "
