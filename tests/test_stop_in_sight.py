@@ -175,3 +175,39 @@ def test_a_goal_no_cell_sees_is_approached_as_without_the_rule():
     navigator.path = None  # the next plan tries the cells in sight first again, then waives
     navigator.step(topdown, free, Pose(0.75, 0.0, 0.0), False, again)
     assert navigator.sight_waived and not again.events, "said once per target"
+
+
+def test_a_pocket_inside_a_counter_waives_like_no_cell_in_sight():
+    """A plant on a counter against a tall wall (episode 5-46 of the five 4 m draws): the
+    camera, 0.88 m up, never sees the 0.9 m counter's top, so its inside stays unknown and
+    plannable, shut in by the counter's faces. Those are the only cells in sight within
+    reach; the rest lie beyond the wall. Without the pocket rule the approach had no path
+    and the robot explored to the step limit; now it plans to the plain stop, as where no
+    cell is in sight at all."""
+    from effinav.planning.freespace import unseen_pockets
+    from tests.test_mapping import WALL, observe
+
+    counter = ((1.8, 3.02), (-0.6, 0.6), (0.0, 0.9))
+    plant = ((2.75, 2.95), (-0.1, 0.1), (0.9, 1.3))
+    topdown = TopDownMap()
+    for pose in (Pose(0.0, 0.0, 0.0), Pose(2.4, -2.2, np.pi / 2), Pose(2.4, 2.2, -np.pi / 2),
+                 Pose(5.0, 0.0, np.pi)):  # the last from the next room, so the wall is a wall
+        topdown.update(observe(pose, [WALL, counter, plant]))
+    free = plannable(topdown, 0.25)
+    inside = topdown.spec.to_cell(2.4, 0.0)
+    assert free[inside] and not topdown.explored[inside], "the counter's inside: unseen"
+    pockets = unseen_pockets(free, topdown.free, 0.25, topdown.spec.resolution)
+    assert pockets[inside] and not pockets[topdown.spec.to_cell(1.0, 0.0)]
+    assert not (pockets & topdown.free).any()
+    navigator = approach(np.array([[2.85, 0.0]]), in_sight=True, label="plant")
+    in_sight = navigator.reach_mask(topdown, free) & navigator.sight(topdown)
+    assert in_sight.any() and not (in_sight & ~pockets).any(), "in sight: the pocket only"
+    trace = StepTrace()
+    status = navigator.step(topdown, free, Pose(0.5, 0.0, 0.0), False, trace)
+    assert status.state == "moving" and navigator.sight_waived
+    assert [e.kind for e in trace.events] == ["stop_out_of_sight"]
+    assert "within 0.75 m but in unseen pockets no way reaches: stopping" in (
+        trace.events[0].message)
+    end = navigator.path.xy[-1]
+    assert end[0] > WALL[0][1] and navigator.distance(Pose(*end, 0.0)) <= 0.75, (
+        "the plain stop, beyond the wall")

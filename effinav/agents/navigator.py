@@ -26,6 +26,7 @@ import numpy as np
 
 from effinav.mapping.topdown import TopDownMap
 from effinav.planning.follower import FollowerConfig, PathFollower
+from effinav.planning.freespace import unseen_pockets
 from effinav.planning.plan import PlannedPath, path_blocked, plan
 from effinav.planning.sight import visible_distance
 from effinav.trace import StepTrace
@@ -139,9 +140,16 @@ class Navigator:
         cannot tell that the camera sees over the wardrobe's edge), to the plain mask instead,
         saying so once; every plan tries the cells in sight first again. Cells in sight that
         are only unreachable for now waive nothing: the robot explores on, as for any target
-        it has no path to."""
+        it has no path to. Cells in unseen pockets (:func:`unseen_pockets`: the inside of a
+        counter a plant stands on) count as none: no way reaches them."""
         within = self.reach_mask(topdown, free)
-        target = within & self.sight(topdown) if self.in_sight else within
+        target, pocketed = within, False
+        if self.in_sight:
+            target = within & self.sight(topdown)
+            if target.any():
+                target &= ~unseen_pockets(free, topdown.free, self.body_radius,
+                                          topdown.spec.resolution)
+                pocketed = not target.any()
         self.sight_waived = self.in_sight and not target.any()
         if self.sight_waived:
             target = within
@@ -151,9 +159,10 @@ class Navigator:
                 self.sight_waived = False
             elif not self._told_waived:
                 self._told_waived = True
+                where = " but in unseen pockets no way reaches" if pocketed else ""
                 trace.event("stop_out_of_sight", f"the map holds no cell in sight of the "
-                            f"{self.label} within {self.reach:.2f} m: stopping within reach "
-                            "of it regardless", "INFO")
+                            f"{self.label} within {self.reach:.2f} m{where}: stopping within "
+                            "reach of it regardless", "INFO")
         return path
 
     def within_reach(self, topdown: TopDownMap, pose: Pose) -> bool:

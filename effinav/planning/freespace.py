@@ -57,3 +57,20 @@ def snap_to_free(
         if half >= limit:
             return None
         half *= 2
+
+
+def unseen_pockets(free: np.ndarray, seen_free: np.ndarray, radius_m: float,
+                   resolution: float) -> np.ndarray:
+    """bool [row, col]: cells of ``free`` (the planner's grid) whose 4-connected stretch of it
+    holds no cell where a body of ``radius_m`` would stand wholly on ``seen_free`` floor:
+    unseen space shut in by obstacles, such as the inside of a kitchen counter whose top the
+    camera never saw (a cell or two at its edge may be seen free, never a body's width). No
+    path reaches such a cell from where the robot has stood, and views seldom open one: only
+    the obstacles round it are in view. A room shut off by a collision mark or a phantom
+    obstacle is not a pocket: its floor was seen. (The planner steps diagonally only where
+    both cells beside the step are free, so a path never leaves a 4-connected stretch.)"""
+    free = np.asarray(free, dtype=bool)
+    standing = free & ~inflate(~np.asarray(seen_free, dtype=bool), radius_m, resolution)
+    _count, labels = cv2.connectedComponents(free.view(np.uint8), connectivity=4)
+    open_labels = np.unique(labels[standing])
+    return free & ~np.isin(labels, open_labels)
