@@ -37,8 +37,8 @@ EVENT_KINDS = (
 
 FALLBACK_PREFIX = "fallback: "
 """How an ``explore`` step's reason starts while the agent drives to the nearest frontier
-because its decision loop accepted nothing (``frontier_fallback``): the evaluation counts the
-metres of those steps apart (effinav.eval.path_split), since no VLM chose them."""
+because its decision loop accepted nothing (``frontier_fallback``), for the person reading
+the log; programs read :attr:`StepTrace.fallback`."""
 
 
 @dataclass
@@ -115,6 +115,10 @@ class StepTrace:
     """spin / explore / approach / stop."""
     reason: str = ""
     """Why the agent is in this mode or took this action, in words."""
+    fallback: bool = False
+    """An ``explore`` step toward the nearest frontier, taken because the decision loop
+    accepted no region (event ``frontier_fallback``): the evaluation counts the metres of
+    those steps apart (:mod:`effinav.eval.path_split`), since no VLM chose them."""
     candidates: np.ndarray | None = None
     """int32 H x W: 0 where no candidate, k for candidate region k (numbered 1..K)."""
     candidate_ids: list[int] = field(default_factory=list)

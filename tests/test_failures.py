@@ -19,7 +19,7 @@ from effinav.eval.failures import (
 )
 from effinav.perception.gt_detector import GroundTruthDetectorConfig
 from effinav.sim.categories import category_index
-from effinav.trace import FALLBACK_PREFIX, Detection, StepTrace
+from effinav.trace import Detection, StepTrace
 from effinav.types import CameraIntrinsics, Observation, Pose
 from effinav.vlm.base import VQAExchange
 
@@ -270,7 +270,7 @@ def test_collector_splits_each_move_by_the_mode_of_the_step_that_made_it():
         trace = StepTrace(mode=mode)
         trace.goal_xy = (9.0, 0.0) if i >= 2 else None
         if i == 1:
-            trace.reason = f"{FALLBACK_PREFIX}frontier at (2.0, 0.0)"
+            trace.fallback = True  # the flag counts, not the words of the reason
             trace.event("frontier_fallback", "going to the nearest frontier")
         obs = frame()
         obs.pose = Pose(100.0, 100.0, 0.0)  # odometry that drifted: the true pose counts

@@ -126,6 +126,7 @@ class EffiNavAgent(ExploringAgent):
         if fallback is not None:
             trace.event("frontier_fallback", f"going to the nearest frontier: {fallback.reason}")
             fallback.reason = f"{FALLBACK_PREFIX}{fallback.reason}"
+            fallback.fallback = True
         return fallback
 
     def look_around_first(self, observation: Observation) -> bool:

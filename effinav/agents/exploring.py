@@ -44,6 +44,9 @@ class ExplorationTarget:
     reach: float
     label: str
     reason: str
+    fallback: bool = False
+    """The nearest frontier, taken because a decision loop accepted nothing: the steps to it
+    carry :attr:`StepTrace.fallback`."""
 
 
 @dataclass
@@ -212,7 +215,7 @@ class ExploringAgent(Agent):
         self.goal_xy: np.ndarray | None = None
         self.from_memory = False
         self._frontiers: list = []
-        self._explore_reason = ""
+        self._explore_target: ExplorationTarget | None = None
         self._steps_on_target = 0
         self._idle = 0
         self._squeeze_steps = 0
@@ -417,13 +420,14 @@ class ExploringAgent(Agent):
                 if target is None:
                     break
                 nav.set_target(target.points, target.reach, target.label)
-                self._explore_reason = target.reason
+                self._explore_target = target
             keep = False
             status = nav.step(self.map, free, pose, observation.collided, trace)
             if status.action is not None:
                 self._idle = 0
                 self._steps_on_target += 1
-                trace.mode, trace.reason = "explore", self._explore_reason
+                trace.mode, trace.reason = "explore", self._explore_target.reason
+                trace.fallback = self._explore_target.fallback
                 return status.action
             nav.clear()
         self._idle += 1

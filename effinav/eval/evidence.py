@@ -18,7 +18,7 @@ import numpy as np
 
 from effinav.perception.gt_detector import GroundTruthDetectorConfig
 from effinav.sim.categories import canonical_category, category_index
-from effinav.trace import FALLBACK_PREFIX, StepTrace
+from effinav.trace import StepTrace
 from effinav.types import Observation, Pose
 
 
@@ -78,7 +78,7 @@ class EpisodeEvidence:
     """The same for the approaching moves."""
     fallback_path_length: float = 0.0
     """Of ``search_path_length``, the metres driven to a nearest frontier that EffiNav fell
-    back to because its decision loop accepted no region (reason ``FALLBACK_PREFIX``): search
+    back to because its decision loop accepted no region (``StepTrace.fallback``): search
     no VLM chose. Always 0 for an agent without a decision loop."""
     fallback_progress: float | None = 0.0
     """The progress those moves made, as ``search_progress``."""
@@ -238,7 +238,7 @@ def _phase(trace: StepTrace | None) -> str:
         return "search"
     if trace.mode == "approach":
         return "approach"
-    if trace.mode == "explore" and trace.reason.startswith(FALLBACK_PREFIX):
+    if trace.mode == "explore" and trace.fallback:
         return "fallback"
     return "search"
 
