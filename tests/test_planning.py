@@ -23,6 +23,7 @@ from effinav.planning import (
     plan,
     snap_to_free,
     traversable,
+    unseen_pockets,
 )
 from effinav.planning.bench import benchmark_grid
 from effinav.types import Action, CameraIntrinsics, Pose
@@ -215,6 +216,32 @@ def test_inflate_is_a_disk_of_the_body_radius():
     assert radius.max() <= 3.6 and grown[10, 13] and grown[12, 12] and not grown[10, 14]
     assert not grown[13, 13]  # sqrt(18) = 4.24 cells
     assert (inflate(obstacles, 0.02, 0.05) == obstacles).all()
+
+
+def test_unseen_pockets_are_shut_in_stretches_with_no_floor_seen_to_stand_on():
+    """A planner's grid cut by obstacle rings: the robot's room, seen free, and the unseen
+    space beyond its doorway; a counter's inside, unseen but for two cells at its front edge;
+    a room shut off by a ring (a doorway closed by a collision mark) whose floor was seen.
+    Only the counter's inside is a pocket. A ring whose cells touch only at a corner still
+    shuts it in, as the planner's corner rule says; a gap of one cell does not."""
+    free = np.ones((60, 60), bool)
+    seen = np.zeros_like(free)
+    seen[:, :20] = True
+    free[:, 20] = False
+    free[28:33, 20] = True  # the doorway to the unseen rest
+    free[5, 25:46] = free[25, 25:46] = free[5:26, 25] = free[5:26, 45] = False  # the counter
+    seen[24, 30:32] = True
+    free[30, 25:56] = free[55, 25:56] = free[30:56, 25] = free[30:56, 55] = False  # the room
+    seen[35:49, 30:44] = True
+    pockets = unseen_pockets(free, seen, 0.25, 0.05)
+    assert pockets[6:25, 26:45].all() and pockets.sum() == 19 * 19
+    assert not pockets[:, :20].any() and not pockets[40, 50] and not pockets[2, 58]
+    corner = free.copy()
+    corner[25, 45] = True  # the ring's corner open: its two sides touch only at a corner
+    assert unseen_pockets(corner, seen, 0.25, 0.05)[10, 30]
+    gap = free.copy()
+    gap[25, 35] = True  # a real gap in the ring: the inside joins the robot's stretch
+    assert not unseen_pockets(gap, seen, 0.25, 0.05).any()
 
 
 def test_path_blocked_and_length():

@@ -198,7 +198,6 @@ def test_a_pocket_inside_a_counter_waives_like_no_cell_in_sight():
     assert free[inside] and not topdown.explored[inside], "the counter's inside: unseen"
     pockets = unseen_pockets(free, topdown.free, 0.25, topdown.spec.resolution)
     assert pockets[inside] and not pockets[topdown.spec.to_cell(1.0, 0.0)]
-    assert not (pockets & topdown.free).any()
     navigator = approach(np.array([[2.85, 0.0]]), in_sight=True, label="plant")
     in_sight = navigator.reach_mask(topdown, free) & navigator.sight(topdown)
     assert in_sight.any() and not (in_sight & ~pockets).any(), "in sight: the pocket only"

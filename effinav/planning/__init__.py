@@ -8,7 +8,7 @@ from effinav.planning.astar import (
     path_length_m,
 )
 from effinav.planning.follower import FollowerConfig, FollowerStep, PathFollower
-from effinav.planning.freespace import inflate, snap_to_free
+from effinav.planning.freespace import inflate, snap_to_free, unseen_pockets
 from effinav.planning.plan import PlannedPath, path_blocked, plan, traversable
 
 __all__ = [
@@ -26,4 +26,5 @@ __all__ = [
     "plan",
     "snap_to_free",
     "traversable",
+    "unseen_pockets",
 ]
