@@ -16,6 +16,7 @@ from effinav.agents.navigator import Navigator
 from effinav.envs.sim_env import SimEnv
 from effinav.mapping import TopDownMap
 from effinav.perception.goal_region import goal_points
+from effinav.planning import unseen_pockets
 from effinav.planning.sight import visible_distance
 from effinav.trace import StepTrace
 from effinav.types import Action, Pose
@@ -184,7 +185,6 @@ def test_a_pocket_inside_a_counter_waives_like_no_cell_in_sight():
     reach; the rest lie beyond the wall. Without the pocket rule the approach had no path
     and the robot explored to the step limit; now it plans to the plain stop, as where no
     cell is in sight at all."""
-    from effinav.planning.freespace import unseen_pockets
     from tests.test_mapping import WALL, observe
 
     counter = ((1.8, 3.02), (-0.6, 0.6), (0.0, 0.9))

@@ -40,7 +40,7 @@ from effinav.perception.candidates import prune_explored
 from effinav.perception.check_image import render_check_image
 from effinav.planning.astar import distance_map
 from effinav.planning.freespace import snap_to_free
-from effinav.trace import FALLBACK_PREFIX, NotOffered, StepTrace
+from effinav.trace import NotOffered, StepTrace
 from effinav.types import Action, Observation
 from effinav.vlm.true_frame_map import TrueFrameMap
 from effinav.vlm.vqa import ask_choice, ask_yes_no
@@ -122,12 +122,11 @@ class EffiNavAgent(ExploringAgent):
             trace.timings_ms["decision"] = (time.perf_counter() - t0) * 1000.0
         if target is not None:
             return target
-        fallback = self.nearest_frontier_target(observation, free, trace)
-        if fallback is not None:
-            trace.event("frontier_fallback", f"going to the nearest frontier: {fallback.reason}")
-            fallback.reason = f"{FALLBACK_PREFIX}{fallback.reason}"
-            fallback.fallback = True
-        return fallback
+        frontier = self.nearest_frontier_target(observation, free, trace)
+        if frontier is not None:
+            trace.event("frontier_fallback", f"going to the nearest frontier: {frontier.reason}")
+            frontier.fallback = True
+        return frontier
 
     def look_around_first(self, observation: Observation) -> bool:
         """Spin before deciding where no spin has been made within ``look_around_spacing``:

@@ -29,7 +29,7 @@ from effinav.perception.goal_region import goal_points
 from effinav.planning.astar import distance_map_until
 from effinav.planning.follower import FollowerConfig, Traversable
 from effinav.planning.freespace import inflate, snap_to_free
-from effinav.trace import MapLayers, StepTrace
+from effinav.trace import FALLBACK_PREFIX, MapLayers, StepTrace
 from effinav.types import Action, Observation
 
 EXPLORED_ALL = "no reachable frontier or region left"
@@ -46,7 +46,7 @@ class ExplorationTarget:
     reason: str
     fallback: bool = False
     """The nearest frontier, taken because a decision loop accepted nothing: the steps to it
-    carry :attr:`StepTrace.fallback`."""
+    carry :attr:`StepTrace.fallback`, and their reason starts with ``FALLBACK_PREFIX``."""
 
 
 @dataclass
@@ -426,8 +426,10 @@ class ExploringAgent(Agent):
             if status.action is not None:
                 self._idle = 0
                 self._steps_on_target += 1
-                trace.mode, trace.reason = "explore", self._explore_target.reason
-                trace.fallback = self._explore_target.fallback
+                chosen = self._explore_target
+                prefix = FALLBACK_PREFIX if chosen.fallback else ""
+                trace.mode, trace.reason = "explore", prefix + chosen.reason
+                trace.fallback = chosen.fallback
                 return status.action
             nav.clear()
         self._idle += 1
