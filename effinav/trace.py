@@ -23,6 +23,7 @@ EVENT_KINDS = (
     "goal_updated",
     "replan",
     "no_path",
+    "squeeze",
     "collision",
     "stuck_recovery",
     "bumps_forgotten",

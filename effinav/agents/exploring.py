@@ -98,6 +98,14 @@ class AgentConfig:
     squeeze_steps: int = 40
     """When nothing is reachable with the clearance margin (a narrow passage), plan with the
     bare body radius for this many steps before trying the margin again."""
+    squeeze_detour: float = 0.0
+    """Squeeze (plan with the bare body radius for ``squeeze_steps``) on the way to a found
+    goal as soon as that way is at least this much shorter, metres, than the way with the
+    clearance margin, or there is no way with the margin at all (event ``squeeze``). A gap
+    of 0.5 m between a bed and a wall shuts out the margin's 0.25 m but not the body's
+    0.18 m; without the rule the robot drives 20 m round to stand behind a wall, or explores
+    on until nothing at all is reachable with the margin. 0 (the default) turns it off:
+    every table of the README was measured without it."""
     look_around_spacing: float = 0.0
     """Spin 360 degrees before choosing a new target at least this many metres from every
     earlier spin; 0 (the default): only the initial spin, as the paper's frontier baseline.
@@ -132,6 +140,7 @@ class AgentConfig:
         "stop_distance_max": NON_NEGATIVE, "stop_detour": NON_NEGATIVE,
         "redetect_every": AT_LEAST_ONE, "redecide_every": AT_LEAST_ONE,
         "replan_every": AT_LEAST_ONE, "squeeze_steps": AT_LEAST_ONE,
+        "squeeze_detour": NON_NEGATIVE,
         "look_around_spacing": NON_NEGATIVE, "frontier_min_size": AT_LEAST_ONE,
         "frontier_reach": POSITIVE, "max_idle_decisions": AT_LEAST_ONE,
         "forget_bumps": NON_NEGATIVE, "memory_every": AT_LEAST_ONE,
@@ -219,6 +228,9 @@ class ExploringAgent(Agent):
         self._steps_on_target = 0
         self._idle = 0
         self._squeeze_steps = 0
+        self._squeezing_to_goal = False
+        """Whether the squeeze under way is ``squeeze_detour``'s, for the way to the goal: it
+        ends as soon as it no longer saves that much (a bump has shut the gap, say)."""
         self._bumps_forgotten = 0
         self._last_detect = -10**9
         self._stop_reach = cfg.reach_distance
@@ -234,21 +246,71 @@ class ExploringAgent(Agent):
         self.map.update(observation)
         if observation.collided:
             self._mark_bump(observation)
-        squeezing = self._squeeze_steps > 0
-        self._squeeze_steps = max(0, self._squeeze_steps - 1)
-        clearance = 0.0 if squeezing else self.config.clearance
-        free = plannable(self.map, self.config.body_radius + clearance)
-        trace.timings_ms["map"] = (time.perf_counter() - t0) * 1000.0
+        map_ms = (time.perf_counter() - t0) * 1000.0
         if observation.collided:
             trace.event("collision", "the last move was blocked", "INFO")
         self._recall(observation, trace)
         self._look_for_goal(observation, trace)
         self._look_for_others(observation)
+        t1 = time.perf_counter()
+        free = self._traversable(observation, trace)
+        trace.timings_ms["map"] = map_ms + (time.perf_counter() - t1) * 1000.0
         action = self._decide(observation, free, trace)
         self.step_count += 1
         self._fill_trace(trace, free)
         trace.timings_ms["step"] = (time.perf_counter() - t0) * 1000.0
         return action, trace
+
+    def _traversable(self, observation: Observation, trace: StepTrace) -> np.ndarray:
+        """This step's grid for both navigators: the body with the clearance margin, or the
+        bare body while squeezing: for ``squeeze_steps`` after no way at all with the margin,
+        or, under ``squeeze_detour``, while the bare way to the found goal saves that much."""
+        cfg = self.config
+        squeezing = self._squeeze_steps > 0
+        self._squeeze_steps = max(0, self._squeeze_steps - 1)
+        self._squeezing_to_goal &= squeezing
+        if cfg.clearance == 0 or (squeezing and not self._squeezing_to_goal):
+            return plannable(self.map, cfg.body_radius)
+        free = plannable(self.map, cfg.body_radius + cfg.clearance)
+        if not self._weighs_squeeze():
+            return plannable(self.map, cfg.body_radius) if squeezing else free
+        bare = plannable(self.map, cfg.body_radius)
+        ways = (self._way_over(observation, free), self._way_over(observation, bare))
+        pays = math.isfinite(ways[1]) and ways[1] + cfg.squeeze_detour <= ways[0]
+        if pays == squeezing:  # squeezing on, or still no call to
+            return bare if squeezing else free
+        margin, body = (f"{way:.1f} m" if math.isfinite(way) else "none" for way in ways)
+        lengths = f"with the clearance margin {margin}, with the bare body radius {body}"
+        self._squeezing_to_goal = pays
+        if not pays:
+            self._squeeze_steps = 0
+            trace.event("squeeze", f"squeezing no longer saves {cfg.squeeze_detour:g} m on the "
+                        f"way to the {self.goal} ({lengths}): planning with the margin again",
+                        "INFO")
+            return free
+        self._squeeze_steps = cfg.squeeze_steps - 1  # this step is the first of them
+        self.approacher.path = None
+        trace.event("squeeze", f"the way to the {self.goal} {lengths}: planning with the bare "
+                    f"radius for up to {cfg.squeeze_steps} steps", "INFO")
+        return bare
+
+    def _weighs_squeeze(self) -> bool:
+        """Whether ``squeeze_detour`` weighs the two ways to the goal this step: it is on, a
+        goal is found and the approach is about to plan, so a way being driven is not
+        second-guessed every step."""
+        cfg = self.config
+        return (cfg.squeeze_detour > 0 and self.goal_xy is not None and self.spins_left == 0
+                and self.approacher.plan_due)
+
+    def _way_over(self, observation: Observation, free: np.ndarray) -> float:
+        """Metres from the robot to the approach's target mask over ``free``; inf if none."""
+        spec = self.map.spec
+        start = snap_to_free(free, spec.to_cell(*observation.pose.xy),
+                             SNAP_DISTANCE_M / spec.resolution)
+        if start is None:
+            return math.inf
+        _, nearest = distance_map_until(free, start, self.approacher.target_mask(self.map, free))
+        return nearest * spec.resolution
 
     def _mark_bump(self, observation: Observation) -> None:
         """A blocked move means something is just ahead that the map may not hold (too low or

@@ -100,7 +100,7 @@ class Navigator:
             trace.event("wall_between", f"{self.distance(pose):.2f} m from the {self.label}, "
                         "but a wall of the map stands between: driving round it", "INFO")
         spec = topdown.spec
-        need_plan = self.path is None or self._since_plan >= self.replan_every
+        need_plan = self.plan_due
         if self.path is not None and not need_plan:
             ahead = self.path.cells_in(spec)[self._progress_index(pose):]
             if path_blocked(ahead[1:], free):
@@ -126,6 +126,12 @@ class Navigator:
                 return NavStatus(follow.action, "moving")
             need_plan = True  # path done but not within reach: plan again from here
         return NavStatus(None, "arrived")
+
+    @property
+    def plan_due(self) -> bool:
+        """Whether the next :meth:`step` plans anew, as far as the schedule says (a newly seen
+        obstacle cutting the path makes it plan too)."""
+        return self.path is None or self._since_plan >= self.replan_every
 
     @property
     def looks(self) -> bool:
