@@ -382,6 +382,16 @@ def test_the_logged_map_shows_collision_marks_and_the_planners_margin():
     assert ((classes == 6) == (layers.walls & ~layers.marked)).all()
 
 
+def test_a_kept_trace_shows_the_map_of_its_own_step():
+    """Each layer of a step's logged map is its own array: later steps must not write into
+    the traces kept of earlier ones (the map's explored layer is a live view)."""
+    house, episode = generated_episode(3)
+    traces = []
+    run(FrontierAgent(GroundTruthDetector()), house, episode, max_steps=4, traces=traces)
+    explored = [t.map.explored.sum() for t in traces]
+    assert explored[0] < explored[-1], "the spin sweeps more of the house each turn"
+
+
 def test_a_goal_seen_across_furniture_is_stopped_at_from_the_near_side():
     house, episode = pillow_across_a_bed()
     outcomes, events = {}, {}

@@ -621,9 +621,11 @@ class ExploringAgent(Agent):
 
     # -- trace ----------------------------------------------------------------------------
     def _fill_trace(self, trace: StepTrace, free: np.ndarray) -> None:
-        """What the debugger shows of this step; ``free`` is the grid the step planned on."""
+        """What the debugger shows of this step; ``free`` is the grid the step planned on.
+        ``explored`` is copied: the map's own is a view that later steps write into, and a
+        trace kept past its step (a test's, a live viewer's) must show its own step."""
         m = self.map
-        trace.map = MapLayers(m.spec, m.obstacle, m.free, m.explored, marked=m.marks > 0,
+        trace.map = MapLayers(m.spec, m.obstacle, m.free, m.explored.copy(), marked=m.marks > 0,
                               plannable=free, walls=m.walls)
         trace.frontiers = self.frontier_points()
         nav = self.approacher if self.approacher.has_target else self.explorer
