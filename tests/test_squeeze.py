@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import re
 
-import numpy as np
-
 from effinav.agents.frontier import FrontierAgent
 from effinav.episodes import make_episodes
 from effinav.perception.gt_detector import GroundTruthDetector
@@ -21,9 +19,6 @@ from tests.sim_fixtures import enclosing_walls, rect
 from tests.test_agents import run
 
 HEIGHT = 2.7
-BESIDE_THE_WALL = (3.73, 3.2)
-"""A seen spot 0.22 m from the dividing wall's face, away from the gap: traversable for the
-bare body (0.18 m), not with the margin (0.25 m)."""
 
 
 def bed_beyond_a_gap(doorway: bool):
@@ -74,8 +69,8 @@ def test_a_way_through_the_gap_that_saves_metres_is_squeezed_through():
     assert outcome.path_length < 2.0, "straight through the gap"
     assert len(squeezes) == 1
     found = re.fullmatch(r"the way to the bed with the clearance margin ([\d.]+) m, with the "
-                         r"bare body radius ([\d.]+) m: planning with the bare radius for up "
-                         r"to 40 steps", squeezes[0][1])
+                         r"bare body radius ([\d.]+) m: planning with the bare radius for 40 "
+                         r"steps", squeezes[0][1])
     assert found, squeezes[0][1]
     margin, body = float(found[1]), float(found[2])
     assert body + 3.0 <= margin and body < 2.0
@@ -96,32 +91,3 @@ def test_with_no_way_but_the_gap_the_rule_squeezes_before_exploring():
     ruled, squeezes = drive(doorway=False, squeeze_detour=3.0)
     assert ruled.success and len(squeezes) == 1
     assert ruled.steps <= plain.steps / 2 and ruled.path_length <= plain.path_length
-
-
-def test_the_squeeze_ends_once_it_no_longer_saves_the_metres():
-    """A bump's marks across the gap, heavy enough that no view clears them, leave the
-    doorway as the only way, as long for the bare body as with the margin: at the next
-    scheduled plan the squeeze ends, and the robot plans with the margin again rather than
-    on the bare grid for the rest of its 40 steps."""
-    house, episode = bed_beyond_a_gap(doorway=True)
-    agent = squeezing_agent(3.0)
-    gap = np.stack(np.meshgrid(np.arange(3.85, 4.16, 0.025),
-                               np.arange(3.6, 4.41, 0.025)), -1).reshape(-1, 2)
-    original = agent.act
-
-    def act(observation):
-        action, trace = original(observation)
-        if any(e.kind == "squeeze" for e in trace.events):
-            agent.map.mark_obstacles_xy(gap, weight=200)
-        return action, trace
-
-    agent.act = act
-    traces = []
-    outcome = run(agent, house, episode, max_steps=200, traces=traces)
-    (started, _), (ended, message) = squeeze_events(traces)
-    assert message.startswith("squeezing no longer saves 3 m on the way to the bed")
-    assert started < ended < started + agent.config.squeeze_steps - 10
-    spot = traces[started].map.spec.to_cell(*BESIDE_THE_WALL)
-    assert traces[started].map.plannable[spot], "the bare grid while squeezing"
-    assert not traces[ended].map.plannable[spot], "the margin's grid again"
-    assert outcome.success and outcome.path_length > 5.0, "round by the doorway"

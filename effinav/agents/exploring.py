@@ -101,11 +101,11 @@ class AgentConfig:
     squeeze_detour: float = 0.0
     """Squeeze (plan with the bare body radius for ``squeeze_steps``) on the way to a found
     goal as soon as that way is at least this much shorter, metres, than the way with the
-    clearance margin, or there is no way with the margin at all (event ``squeeze``). A gap
-    of 0.5 m between a bed and a wall shuts out the margin's 0.25 m but not the body's
-    0.18 m; without the rule the robot drives 20 m round to stand behind a wall, or explores
-    on until nothing at all is reachable with the margin. 0 (the default) turns it off:
-    every table of the README was measured without it."""
+    clearance margin, or there is no way with the margin at all (event ``squeeze``). A 0.5 m
+    gap shuts out the body with the margin (0.25 m) but not the bare body (0.18 m); without
+    the rule the robot may drive a long way round (13 m in two of the quality episodes), or
+    explore on until nothing at all is reachable with the margin. 0 (the default) turns it
+    off: every table of the README was measured without it."""
     look_around_spacing: float = 0.0
     """Spin 360 degrees before choosing a new target at least this many metres from every
     earlier spin; 0 (the default): only the initial spin, as the paper's frontier baseline.
@@ -228,9 +228,6 @@ class ExploringAgent(Agent):
         self._steps_on_target = 0
         self._idle = 0
         self._squeeze_steps = 0
-        self._squeezing_to_goal = False
-        """Whether the squeeze under way is ``squeeze_detour``'s, for the way to the goal: it
-        ends as soon as it no longer saves that much (a bump has shut the gap, say)."""
         self._bumps_forgotten = 0
         self._last_detect = -10**9
         self._stop_reach = cfg.reach_distance
@@ -263,44 +260,40 @@ class ExploringAgent(Agent):
 
     def _traversable(self, observation: Observation, trace: StepTrace) -> np.ndarray:
         """This step's grid for both navigators: the body with the clearance margin, or the
-        bare body while squeezing: for ``squeeze_steps`` after no way at all with the margin,
-        or, under ``squeeze_detour``, while the bare way to the found goal saves that much."""
+        bare body while squeezing (``squeeze_steps`` after no way at all with the margin, or
+        after :meth:`_squeeze_pays` for the way to a found goal)."""
         cfg = self.config
         squeezing = self._squeeze_steps > 0
         self._squeeze_steps = max(0, self._squeeze_steps - 1)
-        self._squeezing_to_goal &= squeezing
-        if cfg.clearance == 0 or (squeezing and not self._squeezing_to_goal):
+        if squeezing or cfg.clearance == 0:
             return plannable(self.map, cfg.body_radius)
         free = plannable(self.map, cfg.body_radius + cfg.clearance)
-        if not self._weighs_squeeze():
-            return plannable(self.map, cfg.body_radius) if squeezing else free
-        bare = plannable(self.map, cfg.body_radius)
-        ways = (self._way_over(observation, free), self._way_over(observation, bare))
-        pays = math.isfinite(ways[1]) and ways[1] + cfg.squeeze_detour <= ways[0]
-        if pays == squeezing:  # squeezing on, or still no call to
-            return bare if squeezing else free
-        margin, body = (f"{way:.1f} m" if math.isfinite(way) else "none" for way in ways)
-        lengths = f"with the clearance margin {margin}, with the bare body radius {body}"
-        self._squeezing_to_goal = pays
-        if not pays:
-            self._squeeze_steps = 0
-            trace.event("squeeze", f"squeezing no longer saves {cfg.squeeze_detour:g} m on the "
-                        f"way to the {self.goal} ({lengths}): planning with the margin again",
-                        "INFO")
+        ways = self._squeeze_pays(observation, free)
+        if ways is None:
             return free
         self._squeeze_steps = cfg.squeeze_steps - 1  # this step is the first of them
         self.approacher.path = None
-        trace.event("squeeze", f"the way to the {self.goal} {lengths}: planning with the bare "
-                    f"radius for up to {cfg.squeeze_steps} steps", "INFO")
-        return bare
+        margin, body = (f"{way:.1f} m" if math.isfinite(way) else "none" for way in ways)
+        trace.event("squeeze", f"the way to the {self.goal} with the clearance margin {margin}, "
+                    f"with the bare body radius {body}: planning with the bare radius for "
+                    f"{cfg.squeeze_steps} steps", "INFO")
+        return plannable(self.map, cfg.body_radius)
 
-    def _weighs_squeeze(self) -> bool:
-        """Whether ``squeeze_detour`` weighs the two ways to the goal this step: it is on, a
-        goal is found and the approach is about to plan, so a way being driven is not
-        second-guessed every step."""
+    def _squeeze_pays(self, observation: Observation,
+                      free: np.ndarray) -> tuple[float, float] | None:
+        """(with the margin, with the bare body radius) metres to the found goal's stop when
+        the bare way is ``squeeze_detour`` shorter, or the only one; None otherwise, and when
+        the rule is off. It is asked only when the approach is about to plan, so a way being
+        driven is not second-guessed every step."""
         cfg = self.config
-        return (cfg.squeeze_detour > 0 and self.goal_xy is not None and self.spins_left == 0
-                and self.approacher.plan_due)
+        if (cfg.squeeze_detour <= 0 or self.goal_xy is None or self.spins_left > 0
+                or not self.approacher.plan_due):
+            return None
+        body = self._way_over(observation, plannable(self.map, cfg.body_radius))
+        if not math.isfinite(body):
+            return None
+        margin = self._way_over(observation, free)
+        return (margin, body) if body + cfg.squeeze_detour <= margin else None
 
     def _way_over(self, observation: Observation, free: np.ndarray) -> float:
         """Metres from the robot to the approach's target mask over ``free``; inf if none."""
