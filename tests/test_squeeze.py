@@ -37,28 +37,21 @@ def bed_beyond_a_gap(doorway: bool):
     return house, episode
 
 
-def squeezing_agent(squeeze_detour: float) -> FrontierAgent:
+def drive(doorway: bool, squeeze_detour: float | None, max_steps: int = 200):
+    """Run the frontier agent (no spin) with ``agent.squeeze_detour`` (None: the default);
+    the outcome and the messages of its ``squeeze`` events."""
+    house, episode = bed_beyond_a_gap(doorway)
     agent = FrontierAgent(GroundTruthDetector())
     agent.config.spin_turns = 0
-    agent.config.squeeze_detour = squeeze_detour
-    return agent
-
-
-def drive(doorway: bool, squeeze_detour: float, max_steps: int = 200):
-    house, episode = bed_beyond_a_gap(doorway)
+    if squeeze_detour is not None:
+        agent.config.squeeze_detour = squeeze_detour
     traces = []
-    outcome = run(squeezing_agent(squeeze_detour), house, episode, max_steps=max_steps,
-                  traces=traces)
-    return outcome, squeeze_events(traces)
-
-
-def squeeze_events(traces) -> list[tuple[int, str]]:
-    return [(step, e.message) for step, t in enumerate(traces) for e in t.events
-            if e.kind == "squeeze"]
+    outcome = run(agent, house, episode, max_steps=max_steps, traces=traces)
+    return outcome, [e.message for t in traces for e in t.events if e.kind == "squeeze"]
 
 
 def test_off_by_default_the_robot_drives_round_by_the_doorway():
-    outcome, squeezes = drive(doorway=True, squeeze_detour=0.0)
+    outcome, squeezes = drive(doorway=True, squeeze_detour=None)
     assert outcome.success and not squeezes
     assert outcome.path_length > 5.0, "through the doorway 3 m up and back down"
 
@@ -70,8 +63,8 @@ def test_a_way_through_the_gap_that_saves_metres_is_squeezed_through():
     assert len(squeezes) == 1
     found = re.fullmatch(r"the way to the bed with the clearance margin ([\d.]+) m, with the "
                          r"bare body radius ([\d.]+) m: planning with the bare radius for 40 "
-                         r"steps", squeezes[0][1])
-    assert found, squeezes[0][1]
+                         r"steps", squeezes[0])
+    assert found, squeezes[0]
     margin, body = float(found[1]), float(found[2])
     assert body + 3.0 <= margin and body < 2.0
 
@@ -86,7 +79,7 @@ def test_with_no_way_but_the_gap_the_rule_squeezes_before_exploring():
     outside of the house. Without the rule the robot turns and explores until nothing is
     reachable with the margin, and only then squeezes (event ``no_path``); with it, it
     squeezes as soon as it plans to the bed, and is there in half the steps."""
-    plain, squeezes = drive(doorway=False, squeeze_detour=0.0)
+    plain, squeezes = drive(doorway=False, squeeze_detour=None)
     assert plain.success and not squeezes
     ruled, squeezes = drive(doorway=False, squeeze_detour=3.0)
     assert ruled.success and len(squeezes) == 1
