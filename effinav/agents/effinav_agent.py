@@ -39,7 +39,6 @@ from effinav.perception.candidate_views import (
 from effinav.perception.candidates import prune_explored
 from effinav.perception.check_image import render_check_image
 from effinav.planning.astar import distance_map
-from effinav.planning.freespace import snap_to_free
 from effinav.trace import NotOffered, StepTrace
 from effinav.types import Action, Observation
 from effinav.vlm.true_frame_map import TrueFrameMap
@@ -247,9 +246,7 @@ class EffiNavAgent(ExploringAgent):
     def _path_distances(self, free: np.ndarray, observation: Observation) -> np.ndarray | None:
         """Path length (cells) from the robot to every free cell; None if the robot cannot
         be snapped onto free space."""
-        spec = self.map.spec
-        start = spec.to_cell(observation.pose.x, observation.pose.y)
-        start = snap_to_free(free, (int(start[0]), int(start[1])), 1.0 / spec.resolution)
+        start = self.robot_cell(free, observation)
         return None if start is None else distance_map(free, start)
 
     def _nearest_reachable(self, points_xy: np.ndarray, dist: np.ndarray) -> np.ndarray | None:

@@ -268,7 +268,10 @@ class ExploringAgent(Agent):
         if squeezing or cfg.clearance == 0:
             return plannable(self.map, cfg.body_radius)
         free = plannable(self.map, cfg.body_radius + cfg.clearance)
-        ways = self._squeeze_pays(observation, free)
+        if not self._weighs_squeeze():
+            return free
+        bare = plannable(self.map, cfg.body_radius)
+        ways = self._squeeze_pays(observation, free, bare)
         if ways is None:
             return free
         self._squeeze_steps = cfg.squeeze_steps - 1  # this step is the first of them
@@ -277,33 +280,41 @@ class ExploringAgent(Agent):
         trace.event("squeeze", f"the way to the {self.goal} with the clearance margin {margin}, "
                     f"with the bare body radius {body}: planning with the bare radius for "
                     f"{cfg.squeeze_steps} steps", "INFO")
-        return plannable(self.map, cfg.body_radius)
+        return bare
 
-    def _squeeze_pays(self, observation: Observation,
-                      free: np.ndarray) -> tuple[float, float] | None:
-        """(with the margin, with the bare body radius) metres to the found goal's stop when
-        the bare way is ``squeeze_detour`` shorter, or the only one; None otherwise, and when
-        the rule is off. It is asked only when the approach is about to plan, so a way being
-        driven is not second-guessed every step."""
+    def _weighs_squeeze(self) -> bool:
+        """Whether ``squeeze_detour`` weighs the two ways to the goal this step: it is on, a
+        goal is found and the approach is about to plan, so a way being driven is not
+        second-guessed every step."""
         cfg = self.config
-        if (cfg.squeeze_detour <= 0 or self.goal_xy is None or self.spins_left > 0
-                or not self.approacher.plan_due):
-            return None
-        body = self._way_over(observation, plannable(self.map, cfg.body_radius))
+        return (cfg.squeeze_detour > 0 and self.goal_xy is not None and self.spins_left == 0
+                and self.approacher.plan_due)
+
+    def _squeeze_pays(self, observation: Observation, free: np.ndarray,
+                      bare: np.ndarray) -> tuple[float, float] | None:
+        """(with the margin, with the bare body radius) metres to the found goal's stop, over
+        ``free`` and ``bare``, when the bare way is ``squeeze_detour`` shorter or the only
+        one; None otherwise."""
+        body = self._way_over(observation, bare)
         if not math.isfinite(body):
             return None
         margin = self._way_over(observation, free)
-        return (margin, body) if body + cfg.squeeze_detour <= margin else None
+        return (margin, body) if body + self.config.squeeze_detour <= margin else None
 
     def _way_over(self, observation: Observation, free: np.ndarray) -> float:
         """Metres from the robot to the approach's target mask over ``free``; inf if none."""
-        spec = self.map.spec
-        start = snap_to_free(free, spec.to_cell(*observation.pose.xy),
-                             SNAP_DISTANCE_M / spec.resolution)
+        start = self.robot_cell(free, observation)
         if start is None:
             return math.inf
         _, nearest = distance_map_until(free, start, self.approacher.target_mask(self.map, free))
-        return nearest * spec.resolution
+        return nearest * self.map.spec.resolution
+
+    def robot_cell(self, free: np.ndarray, observation: Observation) -> tuple[int, int] | None:
+        """The robot's cell on ``free``, snapped to the nearest traversable one within
+        ``SNAP_DISTANCE_M`` as :func:`effinav.planning.plan.plan` does; None if none is."""
+        spec = self.map.spec
+        return snap_to_free(free, spec.to_cell(*observation.pose.xy),
+                            SNAP_DISTANCE_M / spec.resolution)
 
     def _mark_bump(self, observation: Observation) -> None:
         """A blocked move means something is just ahead that the map may not hold (too low or
@@ -390,8 +401,7 @@ class ExploringAgent(Agent):
         cfg, nav, spec = self.config, self.approacher, self.map.spec
         if cfg.stop_distance_max <= cfg.reach_distance:
             return
-        start = snap_to_free(free, spec.to_cell(*observation.pose.xy),
-                             SNAP_DISTANCE_M / spec.resolution)
+        start = self.robot_cell(free, observation)
         goal = spec.mask_of(self.goal_xy)
         if start is None or not goal.any():
             return
