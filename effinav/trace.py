@@ -120,6 +120,11 @@ class StepTrace:
     """An ``explore`` step toward the nearest frontier, taken because the decision loop
     accepted no region (event ``frontier_fallback``): the evaluation counts the metres of
     those steps apart (:mod:`effinav.eval.path_split`), since no VLM chose them."""
+    chose_target: bool = False
+    """This step chose a new exploration target: a region the VLM accepted, a fallback
+    frontier or the frontier agent's nearest frontier. The search's moves up to the next such
+    step are that choice's, which the evaluation counts per decision
+    (``EpisodeEvidence.decisions``) to find the choices that cost the most."""
     candidates: np.ndarray | None = None
     """int32 H x W: 0 where no candidate, k for candidate region k (numbered 1..K)."""
     candidate_ids: list[int] = field(default_factory=list)

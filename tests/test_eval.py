@@ -28,7 +28,7 @@ MAX_STEPS = "40"
 HABITAT_SCENE = "hm3d_v0.2/val/00800-TEEsavR23oF/TEEsavR23oF.basis.glb"
 SUMMARY_KEYS = {"SR", "SPL", "EoS", "episodes", "errors", "per_scene", "eos_across_scenes",
                 "per_category", "failures", "failures_by_category", "vlm_calls_per_episode",
-                "path_split", "agent", "vlm", "config", "max_steps"}
+                "path_split", "costliest_decisions", "agent", "vlm", "config", "max_steps"}
 
 
 def effinav(*args: str, timeout: float = 240) -> subprocess.CompletedProcess:
@@ -136,6 +136,26 @@ def test_each_success_splits_its_path_into_searching_and_approaching(first_run):
     assert split.search_excess + split.approach_excess == pytest.approx(
         sum(x["path_length"] - x["geodesic_distance"] for x in successes))
     assert "## Where the path went" in (out / "report.md").read_text()
+
+
+@pytest.mark.slow
+def test_every_search_metre_belongs_to_a_choice_and_the_costliest_are_listed(first_run):
+    from effinav.eval.decisions import costliest_decisions
+
+    out, _ = first_run
+    lines, summary = lines_of(out), json.loads((out / "summary.json").read_text())
+    for x in lines:
+        if x["error"]:
+            continue
+        decisions = x["evidence"]["decisions"]
+        assert all(d["choice"].startswith("nearest frontier") for d in decisions)
+        assert sum(d["driven_m"] for d in decisions) == pytest.approx(
+            x["evidence"]["search_path_length"], abs=1e-2)
+    listed = summary["costliest_decisions"]
+    assert listed and listed == [d.as_json() for d in costliest_decisions(lines)]
+    assert listed[0]["excess_m"] == max(d["excess_m"] for d in listed)
+    assert f"| {listed[0]['episode_id']} | `{listed[0]['scene_id']}` |" in (
+        out / "report.md").read_text()
 
 
 @pytest.mark.slow

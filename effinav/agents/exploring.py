@@ -490,6 +490,7 @@ class ExploringAgent(Agent):
             status = nav.step(self.map, free, pose, observation.collided, trace)
             if status.action is not None:
                 self._idle = 0
+                trace.chose_target = self._steps_on_target == 0
                 self._steps_on_target += 1
                 chosen = self._explore_target
                 prefix = FALLBACK_PREFIX if chosen.fallback else ""

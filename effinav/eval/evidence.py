@@ -84,6 +84,13 @@ class EpisodeEvidence:
     """The progress those moves made, as ``search_progress``."""
     fallbacks: int = 0
     """Decisions that ended in that fallback (``frontier_fallback`` events)."""
+    decisions: list[dict] = field(default_factory=list)
+    """Every exploration target the agent chose (``StepTrace.chose_target``), in order:
+    ``step``, ``choice`` (the agent's reason: "VLM chose region 3 of [1, 2, 3]", "fallback:
+    nearest frontier, ...", "nearest frontier, ..."), ``fallback``, and what the search moves
+    up to the next choice did: ``driven_m``, and ``progress_m`` toward the success region by
+    geodesic distance (negative where they led away; None where the env did not know the
+    distance). Approach moves belong to no choice. effinav.eval.decisions ranks them."""
     vlm_errors: int = 0
     """VLM questions that got no answer at all (server down, timeouts after retries): the
     agent fell back to the nearest frontier, so many of them mean the run did not measure
@@ -121,6 +128,8 @@ class EvidenceCollector:
         self._before: tuple[Pose, float | None, str] | None = None
         """Pose, distance and phase (``_phase``) of the last step: its action made the move
         seen next."""
+        self._decision: dict | None = None
+        """The last entry of ``decisions``: the choice the search is driving on now."""
         self.evidence = EpisodeEvidence(goal=name or goal, success=None, stop_reason="")
 
     def __call__(self, step: int, observation: Observation, action, trace) -> None:
@@ -135,6 +144,10 @@ class EvidenceCollector:
         self._split_move(observation, trace, distance)
         if trace is None:
             return
+        if trace.chose_target:
+            self._decision = {"step": step, "choice": trace.reason,
+                              "fallback": trace.fallback, "driven_m": 0.0, "progress_m": 0.0}
+            ev.decisions.append(self._decision)
         self._last = trace
         kinds = [e.kind for e in trace.events]
         ev.stuck_recoveries += kinds.count("stuck_recovery")
@@ -158,6 +171,10 @@ class EvidenceCollector:
         ev = self.evidence
         ev.success, ev.stop_reason = success, stop_reason
         ev.fed_categories = sorted(self._fed)
+        for decision in ev.decisions:
+            for key in ("driven_m", "progress_m"):
+                if decision[key] is not None:
+                    decision[key] = round(decision[key], 3)
         if self._last is not None:
             ev.final_mode, ev.final_reason = self._last.mode, self._last.reason
             ev.committed = self._last.goal_xy is not None
@@ -185,11 +202,24 @@ class EvidenceCollector:
                 ev.search_path_length += moved
                 if ev.search_progress is not None and progress is not None:
                     ev.search_progress += progress
+                self._add_to_decision(moved, progress)
             if last_phase == "fallback":
                 ev.fallback_path_length += moved
                 if ev.fallback_progress is not None and progress is not None:
                     ev.fallback_progress += progress
         self._before = (pose, known, _phase(trace))
+
+    def _add_to_decision(self, moved: float, progress: float | None) -> None:
+        """Count a search move to the choice it drove on; once a move's progress is unknown,
+        so is the choice's."""
+        decision = self._decision
+        if decision is None:
+            return
+        decision["driven_m"] += moved
+        if progress is None or decision["progress_m"] is None:
+            decision["progress_m"] = None
+        else:
+            decision["progress_m"] += progress
 
     # -- ground truth ---------------------------------------------------------------------
     def _goal_pixels(self, observation: Observation) -> np.ndarray | None:

@@ -2,7 +2,8 @@
 
 Tables: the baseline comparison (method | episodes | SR | SPL | EoS), the per-scene table
 (scene | episodes | SR | SPL | EoS, with an Avg row), EoS across scenes, per category, where
-the path went (searching or approaching), and the failure causes overall and by category.
+the path went (searching or approaching), the costliest exploration choices, and the failure
+causes overall and by category.
 The PNG plots sit beside it and are linked.
 """
 
@@ -68,6 +69,9 @@ def render_report(summary: dict) -> str:
     if s.get("path_split"):
         out += ["", "## Where the path went", "", SPLIT_NOTE, ""]
         out += split_table([(method_name(s), PathSplit.from_json(s["path_split"]))])
+    if s.get("costliest_decisions"):
+        out += ["", "## Costliest decisions", "", DECISIONS_NOTE, ""]
+        out += decisions_table(s["costliest_decisions"])
     out += _failure_tables(s)
     out += ["", "## Plots", ""]
     out += [f"![{title}]({name})" for name, title in PLOTS.items()]
@@ -81,6 +85,24 @@ SPLIT_NOTE = ("Each success's moves, split by the mode of the step that made the
               "decisions spend them. The fallback columns are the part of the search driven to "
               "a nearest frontier because the decision loop accepted no region: search no VLM "
               "chose.")
+
+
+DECISIONS_NOTE = ("The exploration choices whose search moves drove furthest beyond the progress "
+                  "they made toward the goal (geodesic metres), over every episode. Each owns "
+                  "the search moves up to the next choice. To look at one, record its episode "
+                  "(`effinav run --episodes FILE --episode-id ID ...`, or the evaluation again "
+                  "with `--record all`) and open that step: `effinav inspect REC.rrd --step N`, "
+                  "or the viewer.")
+
+
+def decisions_table(decisions: list[dict]) -> list[str]:
+    """The summary's ``costliest_decisions`` (effinav.eval.decisions) as a table."""
+    return table(
+        ["episode", "scene", "goal", "success", "step", "choice", "driven m",
+         "toward the goal m", "excess m"],
+        [[d["episode_id"], f"`{d['scene_id']}`", d["goal"], "yes" if d["success"] else "no",
+          d["step"], d["choice"], *map(_metres, (d["driven_m"], d["progress_m"], d["excess_m"]))]
+         for d in decisions])
 
 
 def split_table(rows: list[tuple[str, PathSplit]]) -> list[str]:

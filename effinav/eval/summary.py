@@ -1,6 +1,7 @@
 """From result lines to ``summary.json``: SR, SPL, EoS overall, per scene and per category,
 EoS spread across scenes, failure counts, VLM calls, where the path went (searching or
-approaching, effinav.eval.path_split), and what was run.
+approaching, effinav.eval.path_split), the exploration choices that cost the most
+(effinav.eval.decisions), and what was run.
 
 An episode that raised counts as a failure (cause Others): it was asked for and not
 achieved, so leaving it out would flatter the run. Fractions are 0..1 here; the report
@@ -13,6 +14,7 @@ import re
 import statistics
 from collections import Counter
 
+from effinav.eval.decisions import costliest_decisions
 from effinav.eval.failures import FAILURE_CAUSES
 from effinav.eval.metrics import EpisodeMetrics, Summary, aggregate, summarize
 from effinav.eval.path_split import path_split
@@ -73,5 +75,6 @@ def summarize_run(lines: list[dict], run: dict) -> dict:
         "episodes_with_vlm_errors": sum(
             1 for line in lines if (line.get("evidence") or {}).get("vlm_errors")),
         "path_split": split.as_json() if (split := path_split(lines)) else None,
+        "costliest_decisions": [d.as_json() for d in costliest_decisions(lines)],
         **run,
     }
