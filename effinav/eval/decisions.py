@@ -5,11 +5,11 @@ searching (effinav.eval.path_split). Every search move drives on the exploration
 last, so each choice owns the moves up to the next one (``EpisodeEvidence.decisions``). A
 choice's *excess* is what it drove less the progress it made toward the goal by geodesic
 distance: a pick that led 3 m away from the goal costs 6 m, the 3 driven and the 3 to win
-back. Not every such choice is a mistake
-(a house must be searched, and a room without the goal looks the same as one with it until it
-is seen), but the largest ones, listed with episode and step, are the frames to replay first
-when asking where a run's decisions went wrong. Only an env that knows the distance (a
-simulator) can rank them; on a robot no choice is listed.
+back. Not every such choice is a mistake (a house must be searched, and a room without the
+goal looks the same as one with it until it is seen), but the largest ones, listed with
+episode and step, are the frames to replay first when asking where a run's decisions went
+wrong. Only an env that knows the distance (a simulator) can rank them; on a robot no choice
+is listed.
 """
 
 from __future__ import annotations
