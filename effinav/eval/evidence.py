@@ -128,8 +128,6 @@ class EvidenceCollector:
         self._before: tuple[Pose, float | None, str] | None = None
         """Pose, distance and phase (``_phase``) of the last step: its action made the move
         seen next."""
-        self._decision: dict | None = None
-        """The last entry of ``decisions``: the choice the search is driving on now."""
         self.evidence = EpisodeEvidence(goal=name or goal, success=None, stop_reason="")
 
     def __call__(self, step: int, observation: Observation, action, trace) -> None:
@@ -145,9 +143,8 @@ class EvidenceCollector:
         if trace is None:
             return
         if trace.chose_target:
-            self._decision = {"step": step, "choice": trace.reason,
-                              "fallback": trace.fallback, "driven_m": 0.0, "progress_m": 0.0}
-            ev.decisions.append(self._decision)
+            ev.decisions.append({"step": step, "choice": trace.reason,
+                                 "fallback": trace.fallback, "driven_m": 0.0, "progress_m": 0.0})
         self._last = trace
         kinds = [e.kind for e in trace.events]
         ev.stuck_recoveries += kinds.count("stuck_recovery")
@@ -210,11 +207,11 @@ class EvidenceCollector:
         self._before = (pose, known, _phase(trace))
 
     def _add_to_decision(self, moved: float, progress: float | None) -> None:
-        """Count a search move to the choice it drove on; once a move's progress is unknown,
-        so is the choice's."""
-        decision = self._decision
-        if decision is None:
+        """Count a search move to the choice it drove on, the last one made; once a move's
+        progress is unknown, so is the choice's."""
+        if not self.evidence.decisions:
             return
+        decision = self.evidence.decisions[-1]
         decision["driven_m"] += moved
         if progress is None or decision["progress_m"] is None:
             decision["progress_m"] = None
