@@ -218,6 +218,10 @@ class EpisodeLogger:
         if trace.reason != self._last_reason:  # the viewer shows the latest either way
             rec.log("agent/reason", rr.TextDocument(trace.reason or ""))
             self._last_reason = trace.reason
+        if trace.chose_target:
+            rec.log("agent/choice", rr.DynamicArchetype("Choice", components={
+                "choice": [trace.reason or ""], "fallback": [bool(trace.fallback)]}))
+            rec.log("log", rr.TextLog(f"chose: {trace.reason}", level="INFO"))
         candidates = trace.candidates
         self._log_or_clear("camera/candidates", None if candidates is None else
                            rr.SegmentationImage(candidate_classes(candidates, trace)))

@@ -237,6 +237,54 @@ def not_offered(recording: Recording) -> list[dict]:
     return found
 
 
+def choices(recording: Recording) -> list[dict]:
+    """Every exploration target the agent chose (``agent/choice``), in step order, with what
+    the search moves up to the next choice did, counted from the recording's own curves as
+    effinav.eval.evidence counts them: ``driven_m`` from ``metrics/path_length`` (odometry),
+    ``progress_m`` from ``metrics/distance_to_goal`` (None once a step lacks it, as on a
+    robot), ``excess_m`` the one less the other. Moves made in the approach belong to no
+    choice. A recording from before choices were logged has none."""
+    found = [{"step": row.step, "choice": row.first("Choice:choice"),
+              "fallback": bool(row.first("Choice:fallback")), "driven_m": 0.0,
+              "progress_m": 0.0}
+             for row in recording.rows("agent/choice") if row.step is not None]
+    path = _scalars_by_step(recording, "metrics/path_length")
+    distance = _scalars_by_step(recording, "metrics/distance_to_goal")
+    modes = dict(_mode_changes(recording))
+    steps = sorted(path)  # every logged step has a path length
+    made, mode = 0, None  # how many choices were made by the step at hand; its mode
+    for here, there in zip(steps, steps[1:], strict=False):  # the move from here to there
+        mode = modes.get(here, mode)
+        while made < len(found) and found[made]["step"] <= here:
+            made += 1
+        if made == 0 or mode == "approach":
+            continue
+        choice = found[made - 1]
+        choice["driven_m"] += path.get(there, 0.0) - path.get(here, 0.0)
+        known = here in distance and there in distance
+        if known and choice["progress_m"] is not None:
+            choice["progress_m"] += distance[here] - distance[there]
+        else:
+            choice["progress_m"] = None
+    for choice in found:
+        progress = choice["progress_m"]
+        choice["excess_m"] = None if progress is None else round(choice["driven_m"] - progress, 3)
+        choice["driven_m"] = round(choice["driven_m"], 3)
+        choice["progress_m"] = None if progress is None else round(progress, 3)
+    return found
+
+
+def _scalars_by_step(recording: Recording, entity: str) -> dict[int, float]:
+    return {row.step: row.first("Scalars:scalars") for row in recording.rows(entity)
+            if row.step is not None}
+
+
+def _mode_changes(recording: Recording) -> list[tuple[int, str]]:
+    """(step, mode) of every change of the agent's mode, in step order."""
+    return [(row.step, row.first("StateChange:state")) for row in recording.rows("agent/mode")
+            if row.step is not None]
+
+
 def vlm_modules(recording: Recording) -> list[str]:
     """Modules that asked the VLM (``ego``, ``check``, ``detect`` ...)."""
     return sorted({e.split("/")[1] for e in recording.entities()

@@ -21,12 +21,12 @@ from effinav.vlm.base import VQAExchange
 
 STEPS = 6
 DECISION_STEP = 2
-"""Module a chooses area 1 (or ``choice``), module b rejects it, the frontier takes over;
-region 2 is not offered (explored)."""
+"""Module a chooses area 1 (or ``choice``), module b rejects it, the frontier takes over
+(the first exploration choice, a fallback); region 2 is not offered (explored)."""
 LEFT_OUT_STEP = 3
 """Its only region, region 1, is not offered: no reachable cell."""
 RETRY_STEP = 4
-"""Module a's first summary is unparseable; the retry reads area 2."""
+"""Module a's first summary is unparseable; the retry reads area 2, the second choice."""
 COLLISION_STEP = 3
 WIDTH, HEIGHT = 64, 48
 
@@ -75,6 +75,7 @@ def trace_for(step: int, choice: int, left_out: bool = True) -> tuple[Action, St
         ]
         trace.event("all_rejected", "every candidate was rejected by the global check")
         trace.event("frontier_fallback", "driving to the nearest frontier", "INFO")
+        trace.chose_target = trace.fallback = True
     if step == LEFT_OUT_STEP:
         trace.candidates = np.zeros((HEIGHT, WIDTH), np.int32)
         trace.candidates[:, 40:] = 1
@@ -85,6 +86,7 @@ def trace_for(step: int, choice: int, left_out: bool = True) -> tuple[Action, St
             "ego", "To find the bed, which area?", [numbered_image(step)], raw_answer="Two.",
             parsed=2, accepted=True, retries=1, latency_s=1.0,
             anomalies=["attempt 1: summary 'maybe' is not an area number in 1..2"])]
+        trace.chose_target = True
         trace.event("replan", "new obstacle cuts the path", "INFO")
         trace.detections = [Detection((5.0, 5.0, 30.0, 40.0), "bed", 0.9)]
         trace.goal_mask = np.zeros((HEIGHT, WIDTH), bool)
@@ -95,9 +97,10 @@ def trace_for(step: int, choice: int, left_out: bool = True) -> tuple[Action, St
 
 
 def scripted_recording(path: Path, choice: int = 1, stop_reason: str = "agent_stop",
-                       goal: str = "bed", left_out: bool = True) -> Path:
+                       goal: str = "bed", left_out: bool = True, astray: bool = False) -> Path:
     """Log the scripted episode to ``path``; ``choice`` is module a's pick at DECISION_STEP,
-    and ``left_out=False`` keeps LEFT_OUT_STEP's region 1 (the run is otherwise the same)."""
+    ``left_out=False`` keeps LEFT_OUT_STEP's region 1, and ``astray`` makes RETRY_STEP's pick
+    lead away from the goal (the run is otherwise the same). Each step drives 0.25 m."""
     stream = open_recording(f"scripted/choice{choice}/0", SinkOptions(out=path),
                             blueprint=episode_blueprint())
     logger = EpisodeLogger(stream)
@@ -105,8 +108,15 @@ def scripted_recording(path: Path, choice: int = 1, stop_reason: str = "agent_st
     for step in range(STEPS):
         action, trace = trace_for(step, choice, left_out)
         logger.log_step(step, observation(step), action, trace,
-                        metrics={"distance_to_goal": 3.0 - 0.25 * step})
+                        metrics={"distance_to_goal": distance_to_goal(step, astray)})
     logger.log_outcome({"success": stop_reason == "agent_stop", "spl": 0.5, "steps": STEPS,
                         "path_length": 1.0, "stop_reason": stop_reason})
     logger.close()
     return path
+
+
+def distance_to_goal(step: int, astray: bool = False) -> float:
+    """0.25 m nearer at every step, or, ``astray``, farther again after RETRY_STEP."""
+    if astray and step > RETRY_STEP:
+        return 3.0 - 0.25 * (2 * RETRY_STEP - step)
+    return 3.0 - 0.25 * step

@@ -9,14 +9,21 @@ import pytest
 from app.cli import main
 from app.commands.compare import compare
 from app.recording_reader import Recording, exchanges, outcome
-from tests.app_fixtures import DECISION_STEP, LEFT_OUT_STEP, STEPS, scripted_recording
+from tests.app_fixtures import (
+    DECISION_STEP,
+    LEFT_OUT_STEP,
+    RETRY_STEP,
+    STEPS,
+    scripted_recording,
+)
 
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
     folder = tmp_path_factory.mktemp("runs")
     return (scripted_recording(folder / "a.rrd", choice=1),
-            scripted_recording(folder / "b.rrd", choice=2, stop_reason="max_steps"))
+            scripted_recording(folder / "b.rrd", choice=2, stop_reason="max_steps",
+                               astray=True))
 
 
 def test_first_divergence_is_the_vlm_choice(runs):
@@ -77,6 +84,19 @@ def test_summary_markdown_names_the_step(runs, capsys):
     assert main(["compare", str(runs[0]), str(runs[1])]) == 0
     text = capsys.readouterr().out
     assert f"First divergence at step {DECISION_STEP}" in text
+    assert "| choices | 2 | 2 |" in text  # the fallback of DECISION_STEP, the pick of RETRY_STEP
+    assert "| choice_excess_m | 0.000 | 0.500 |" in text
+
+
+def test_each_side_says_what_its_choices_cost(runs):
+    summary = compare(Recording(runs[0]), Recording(runs[1]))
+    facts = [{key: summary[side][key] for key in ("choices", "choice_excess_m",
+                                                  "costliest_choice_step")} for side in "ab"]
+    # a drives straight at the goal: no choice wastes a metre (a tie goes to the earlier one).
+    assert facts[0] == {"choices": 2, "choice_excess_m": 0.0,
+                        "costliest_choice_step": DECISION_STEP}
+    # b's last pick drives 0.25 m away: 0.5 m to win back.
+    assert facts[1] == {"choices": 2, "choice_excess_m": 0.5, "costliest_choice_step": RETRY_STEP}
 
 
 def test_reader_sees_prefixed_runs_unchanged(runs, tmp_path):

@@ -26,6 +26,7 @@ ARCHETYPES = {
     "camera/rgb": "EncodedImage", "camera/depth": "EncodedDepthImage",
     "camera/candidates": "SegmentationImage", "camera/candidates/labels": "Points2D",
     "camera/candidates/not_offered": "Points2D", "agent/not_offered": "NotOffered",
+    "agent/choice": "Choice",
     "camera/detections": "Boxes2D", "camera/goal_mask": "SegmentationImage",
     "vlm/ego/image": "EncodedImage", "vlm/ego/prompt": "TextDocument",
     "vlm/ego/answer": "TextDocument", "vlm/check/image": "EncodedImage",

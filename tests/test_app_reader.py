@@ -17,6 +17,7 @@ from app.recording_reader import (
     Recording,
     actions,
     camera_rgb,
+    choices,
     events,
     exchanges,
     not_offered,
@@ -84,12 +85,23 @@ def test_regions_left_out_before_asking_read_back_with_their_reason(recorded):
         {"step": LEFT_OUT_STEP, "region": 1, "why": "unreachable", "view": "ahead"}]
 
 
+def test_choices_read_back_with_the_metres_driven_on_each(recorded):
+    # The scripted robot drives 0.25 m east per step, 0.25 m nearer the goal each time: the
+    # fallback of step 2 owns the moves to steps 3 and 4, the pick of step 4 the last one.
+    assert choices(Recording(recorded)) == [
+        {"step": DECISION_STEP, "choice": f"scripted step {DECISION_STEP}", "fallback": True,
+         "driven_m": 0.5, "progress_m": 0.5, "excess_m": 0.0},
+        {"step": RETRY_STEP, "choice": f"scripted step {RETRY_STEP}", "fallback": False,
+         "driven_m": 0.25, "progress_m": 0.25, "excess_m": 0.0}]
+
+
 def test_inspect_json(recorded, capsys):
     assert main(["inspect", str(recorded), "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
-    assert {"exchanges", "anomalies", "not_offered", "outcome"} <= set(report)
+    assert {"exchanges", "anomalies", "not_offered", "choices", "outcome"} <= set(report)
     assert len(report["exchanges"]) == 3
     assert len(report["not_offered"]) == 3
+    assert [c["step"] for c in report["choices"]] == [DECISION_STEP, RETRY_STEP]
     assert report["outcome"]["steps"] == STEPS
 
 
@@ -101,6 +113,17 @@ def test_inspect_lists_the_regions_never_offered_at_a_step(recorded, capsys):
     assert f"step {LEFT_OUT_STEP:4d} region   1 unreachable (view ahead)" in out
     assert "explored" not in out  # region 2 was left out at another step
     assert "path 1.00 m, SPL 0.500" in out  # rounded for reading; --json keeps the value
+
+
+def test_inspect_marks_the_costliest_choice(tmp_path, capsys):
+    astray = scripted_recording(tmp_path / "astray.rrd", astray=True)
+    assert main(["inspect", str(astray)]) == 0
+    out = capsys.readouterr().out
+    assert "exploration choices: 2 (1 of them fallbacks no VLM chose), 0.8 m driven" in out
+    assert (f"step {DECISION_STEP:4d} fallback driven   0.50 m progress   0.50 m "
+            "excess   0.00 m  scripted step 2\n") in out
+    assert (f"step {RETRY_STEP:4d} chosen   driven   0.25 m progress  -0.25 m "
+            "excess   0.50 m  scripted step 4  <- costliest") in out
 
 
 def test_inspect_dump_writes_png(recorded, tmp_path, capsys):

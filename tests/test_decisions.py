@@ -7,7 +7,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from app.logger import EpisodeLogger
+from app.recording_reader import Recording, choices
 from app.runner import run_episode
+from app.sinks import SinkOptions, open_recording
 from effinav.agents.effinav_agent import EffiNavAgent
 from effinav.envs.sim_env import SimEnv
 from effinav.eval.decisions import costliest_decisions
@@ -105,7 +108,8 @@ def test_summary_and_report_name_the_costliest_choices():
     assert none["costliest_decisions"] == [] and "Costliest" not in render_report(none)
 
 
-def test_an_effinav_episodes_choices_are_the_steps_that_chose_and_cover_its_search():
+def test_an_effinav_episodes_choices_are_the_steps_that_chose_and_cover_its_search(tmp_path):
+    """...and its recording lists the same choices with the same metres, for `inspect`."""
     house, episode = generated_episode(3)
     env = SimEnv(house)
     agent = EffiNavAgent(OracleVLM(room_lookup=house_room_lookup(house)), GroundTruthDetector())
@@ -116,9 +120,11 @@ def test_an_effinav_episodes_choices_are_the_steps_that_chose_and_cover_its_sear
         traces[i] = trace
         collector(i, observation, action, trace)
 
+    logger = EpisodeLogger(open_recording("effinav/test/3", SinkOptions(out=tmp_path / "3.rrd")))
     outcome = run_episode(env, agent, episode, goal=episode.object_category,
                           episode_id=episode.episode_id, scene_id=episode.scene_id,
-                          max_steps=300, on_step=on_step)
+                          max_steps=300, on_step=on_step, logger=logger)
+    logger.close()
     ev = collector.finish(outcome.success, outcome.stop_reason)
     assert ev.decisions, "the episode should need at least one exploration decision"
     assert [d["step"] for d in ev.decisions] == [
@@ -133,3 +139,16 @@ def test_an_effinav_episodes_choices_are_the_steps_that_chose_and_cover_its_sear
                                                                       abs=1e-2)
     assert sum(d["progress_m"] for d in ev.decisions) == pytest.approx(ev.search_progress,
                                                                         abs=1e-2)
+    # The recording alone gives the same list: odometry is exact here, and its distance curve
+    # is the env's distance the collector sampled.
+    recorded = choices(Recording(tmp_path / "3.rrd"))
+    assert [{k: c[k] for k in ("step", "choice", "fallback")} for c in recorded] == [
+        {k: d[k] for k in ("step", "choice", "fallback")} for d in ev.decisions]
+    for c, d in zip(recorded, ev.decisions, strict=True):
+        assert c["driven_m"] == pytest.approx(d["driven_m"], abs=2e-3)
+        assert c["progress_m"] == pytest.approx(d["progress_m"], abs=2e-3)
+        assert c["excess_m"] == pytest.approx(c["driven_m"] - c["progress_m"], abs=2e-3)
+    # The approach's metres are in the path but in no choice.
+    assert ev.approach_path_length > 0
+    assert sum(c["driven_m"] for c in recorded) == pytest.approx(
+        outcome.path_length - ev.approach_path_length, abs=1e-2)

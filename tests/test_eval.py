@@ -194,6 +194,25 @@ def test_record_failures_keeps_only_the_recordings_of_failures(first_run):
 
 
 @pytest.mark.slow
+def test_inspect_lists_a_recorded_episodes_choices_as_its_result_line_does(first_run, capsys):
+    from app.cli import main
+
+    out, _ = first_run
+    recorded = [x for x in lines_of(out) if x["recording"]]
+    assert recorded
+    for line in recorded:
+        assert main(["inspect", str(out / "recordings" / line["recording"].split("/")[-1]),
+                     "--json"]) == 0
+        listed = json.loads(capsys.readouterr().out)["choices"]
+        decisions = line["evidence"]["decisions"]
+        assert [c["step"] for c in listed] == [d["step"] for d in decisions] and decisions
+        for c, d in zip(listed, decisions, strict=True):
+            assert (c["choice"], c["fallback"]) == (d["choice"], d["fallback"])
+            assert c["driven_m"] == pytest.approx(d["driven_m"], abs=2e-3)
+            assert c["progress_m"] == pytest.approx(d["progress_m"], abs=2e-3)
+
+
+@pytest.mark.slow
 def test_resume_reruns_exactly_the_missing_episodes_and_repairs_a_torn_line(
         first_run, episodes_file, tmp_path):
     out = tmp_path / "resumed"

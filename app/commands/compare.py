@@ -3,8 +3,9 @@
 Both recordings are re-logged chunk by chunk under ``a/`` and ``b/`` (Rerun's
 ``Chunk.with_entity_path``: rows, timelines and data untouched), so their ``step`` timelines
 line up and one scrub moves both; the split blueprint shows them next to each other with their
-curves overlaid. The summary says how each ended (outcome, steps, path length) and the first
-step where the decisions diverge: a different set of regions left out before the VLM was
+curves overlaid. The summary says how each ended (outcome, steps, path length), how many
+exploration targets each chose and what they cost (``effinav inspect`` lists them), and the
+first step where the decisions diverge: a different set of regions left out before the VLM was
 asked, a VLM exchange that chose otherwise, or a different action. It is also logged, as
 markdown, at ``compare/summary``.
 """
@@ -21,6 +22,7 @@ from app.commands.common import add_parser
 from app.recording_reader import (
     Recording,
     actions,
+    choices,
     episode_info,
     exchanges,
     last_scalar,
@@ -31,7 +33,8 @@ from app.sinks import APPLICATION_ID, file_sink, safe_name
 
 SIDES = ("a", "b")
 SUMMARY_CONTENT = ["/agent/action", "/agent/not_offered", "/vlm/**", "/episode/outcome",
-                   "/episode/info", "/metrics/path_length"]
+                   "/episode/info", "/metrics/path_length", "/agent/choice", "/agent/mode",
+                   "/metrics/distance_to_goal"]
 """All a summary reads; only a side-by-side file needs every image of both runs."""
 SIDE_COLOURS = {"a": (31, 119, 180), "b": (255, 127, 14)}
 EPISODE_KEYS = ("scene_id", "episode_id", "goal")
@@ -80,12 +83,17 @@ def run_facts(recording: Recording) -> dict:
     if path_length is None:
         path_length = last_scalar(recording, "metrics/path_length")
     info = episode_info(recording) or result
+    chosen = choices(recording)
+    known = [c for c in chosen if c["excess_m"] is not None]
+    costliest = max(known, key=lambda c: c["excess_m"], default=None)
     return {
         "file": str(recording.path), "recording_id": recording.recording_id,
         "episode": {key: info.get(key) for key in EPISODE_KEYS},
         "success": result.get("success"), "stop_reason": result.get("stop_reason"),
         "spl": result.get("spl"), "steps": result.get("steps", len(actions(recording))),
-        "path_length": path_length,
+        "path_length": path_length, "choices": len(chosen),
+        "choice_excess_m": round(sum(c["excess_m"] for c in known), 3) if known else None,
+        "costliest_choice_step": costliest["step"] if costliest else None,
     }
 
 
@@ -145,7 +153,8 @@ def write_side_by_side(runs: tuple[Recording, Recording], summary: dict, out: Pa
 
 def summary_markdown(summary: dict) -> str:
     lines = ["# Comparison", "", "| | a | b |", "| --- | --- | --- |"]
-    for key in ("recording_id", "success", "stop_reason", "spl", "steps", "path_length"):
+    for key in ("recording_id", "success", "stop_reason", "spl", "steps", "path_length",
+                "choices", "choice_excess_m", "costliest_choice_step"):
         cells = [_cell(summary[side].get(key)) for side in SIDES]
         lines.append(f"| {key} | {cells[0]} | {cells[1]} |")
     divergence = summary["first_divergence"]

@@ -2,9 +2,11 @@
 
 Every VLM exchange (step, module, answer, parsed value, accepted, retries, latency), every
 anomaly or notable event, every candidate region dropped before the VLM was asked (and why),
-and the episode outcome, read back from the .rrd itself. ``--step N --dump DIR`` writes the
-exact images the VLM was sent at step N, and the camera frame, as PNG files, with that step's
-exchanges as JSON: enough to re-ask the question outside the agent.
+every exploration target chosen with the metres driven on it and the progress they made (the
+costliest is where to look first), and the episode outcome, read back from the .rrd itself.
+``--step N --dump DIR`` writes the exact images the VLM was sent at step N, and the camera
+frame, as PNG files, with that step's exchanges as JSON: enough to re-ask the question outside
+the agent.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from app.commands.common import add_parser, make_folder, rounded
 from app.recording_reader import (
     Recording,
     camera_rgb,
+    choices,
     events,
     exchanges,
     not_offered,
@@ -27,20 +30,21 @@ from app.recording_reader import (
 )
 
 SUMMARY_CONTENT = ["/vlm/**", "/events", "/episode/outcome", "/camera/rgb",
-                   "/agent/not_offered"]
+                   "/agent/not_offered", "/agent/choice", "/agent/mode",
+                   "/metrics/path_length", "/metrics/distance_to_goal"]
 """What a listing needs; depth, segmentation and map images stay on disk."""
 
 
 def register(sub) -> None:
     parser = add_parser(
         sub, "inspect",
-        "List a recording's VLM exchanges, anomalies, regions not offered and outcome.",
+        "List a recording's VLM exchanges, anomalies, regions not offered, choices and outcome.",
         "effinav inspect recordings/frontier-generated_3-0.rrd --step 12 --dump /tmp/step12",
     )
     parser.add_argument("recording", metavar="FILE.rrd", help="recording to read")
     parser.add_argument("--json", action="store_true",
                         help='print {"exchanges": [...], "anomalies": [...], '
-                             '"not_offered": [...], "outcome": {...}}')
+                             '"not_offered": [...], "choices": [...], "outcome": {...}}')
     parser.add_argument("--step", type=int, help="only this step")
     parser.add_argument("--dump", metavar="DIR",
                         help="with --step: write that step's VLM images and camera frame here")
@@ -63,20 +67,22 @@ def main(args) -> int:
 
 
 def summarise(recording: Recording, step: int | None = None) -> dict:
-    """The JSON report: exchanges, anomalies, regions not offered and outcome (filtered to
-    ``step`` if given)."""
+    """The JSON report: exchanges, anomalies, regions not offered, exploration choices and
+    outcome (filtered to ``step`` if given: a choice made at that step, with its metres)."""
     found = exchanges(recording)
     anomalies = events(recording)
     left_out = not_offered(recording)
+    chosen = choices(recording)
     if step is not None:
         _require_step(recording, step)
         found = [e for e in found if e["step"] == step]
         anomalies = [a for a in anomalies if a["step"] == step]
         left_out = [r for r in left_out if r["step"] == step]
+        chosen = [c for c in chosen if c["step"] == step]
     return {
         "recording_id": recording.recording_id, "logged_steps": len(recording.steps()),
         "truncated": recording.truncated, "exchanges": found, "anomalies": anomalies,
-        "not_offered": left_out, "outcome": outcome(recording),
+        "not_offered": left_out, "choices": chosen, "outcome": outcome(recording),
     }
 
 
@@ -134,8 +140,24 @@ def print_report(report: dict) -> None:
     print(f"regions not offered to the VLM: {len(report['not_offered'])}")
     for r in report["not_offered"]:
         print(f"  step {r['step']:4d} region {r['region']:3d} {r['why']:11s} (view {r['view']})")
+    print_choices(report["choices"])
     for path in report.get("dumped", []):
         print(f"wrote {path}")
+
+
+def print_choices(chosen: list[dict]) -> None:
+    """The exploration choices in step order, the costliest (largest excess) marked."""
+    fallbacks = sum(c["fallback"] for c in chosen)
+    known = [c for c in chosen if c["excess_m"] is not None]
+    print(f"exploration choices: {len(chosen)} ({fallbacks} of them fallbacks no VLM chose), "
+          f"{sum(c['driven_m'] for c in chosen):.1f} m driven on them")
+    costliest = max(known, key=lambda c: c["excess_m"]) if known else None
+    for c in chosen:
+        progress = "progress ?" if c["progress_m"] is None else (
+            f"progress {c['progress_m']:6.2f} m excess {c['excess_m']:6.2f} m")
+        mark = "  <- costliest" if c is costliest and c["excess_m"] > 0 else ""
+        print(f"  step {c['step']:4d} {'fallback' if c['fallback'] else 'chosen':8s} "
+              f"driven {c['driven_m']:6.2f} m {progress}  {c['choice'][:60]}{mark}")
 
 
 def _span(steps: list[int]) -> str:
