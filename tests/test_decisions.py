@@ -95,15 +95,20 @@ def test_the_run_lists_its_largest_excesses_first_failures_included():
 
 
 def test_summary_and_report_name_the_costliest_choices():
-    lines = [result("a", [choice(12, 3.0, 3.0), choice(40, 3.0, -2.0)])]
+    kept = {**result("b", [choice(7, 2.0, 0.0)], success=False),
+            "recording": "/runs/x/recordings/effinav-house-b.rrd"}
+    lines = [result("a", [choice(12, 3.0, 3.0), choice(40, 3.0, -2.0)]), kept]
     summary = summarize_run(lines, {"agent": "effinav", "vlm": "oracle"})
     assert summary["costliest_decisions"][0] == {
         "scene_id": "house", "episode_id": "a", "goal": "bed", "success": True, "step": 40,
         "choice": "VLM chose region 40", "fallback": False, "driven_m": 3.0,
-        "progress_m": -2.0, "excess_m": 5.0}
+        "progress_m": -2.0, "excess_m": 5.0, "recording": None}
+    assert summary["costliest_decisions"][1]["recording"] == kept["recording"]
     report = render_report(summary)
     assert "## Costliest decisions" in report and "effinav inspect REC.rrd --step N" in report
-    assert "| a | `house` | bed | yes | 40 | VLM chose region 40 | 3.0 | -2.0 | 5.0 |" in report
+    assert "| a | `house` | bed | yes | 40 | VLM chose region 40 | 3.0 | -2.0 | 5.0 | - |" in report
+    assert ("| b | `house` | bed | no | 7 | VLM chose region 7 | 2.0 | 0.0 | 2.0 | "
+            "`recordings/effinav-house-b.rrd` |") in report
     none = summarize_run([result("a", [])], {"agent": "frontier"})
     assert none["costliest_decisions"] == [] and "Costliest" not in render_report(none)
 

@@ -37,6 +37,9 @@ class CostlyDecision:
     """A nearest frontier the decision loop fell back to: no VLM chose it."""
     driven_m: float
     progress_m: float
+    recording: str | None = None
+    """The episode's recording when the run kept it (``--record``), where ``effinav inspect``
+    lists the same choices."""
 
     @property
     def excess_m(self) -> float:
@@ -60,6 +63,7 @@ def costliest_decisions(lines: list[dict], count: int = SHOWN) -> list[CostlyDec
             found.append(CostlyDecision(
                 scene, episode, str(line.get("goal")), bool(line.get("success")),
                 int(decision["step"]), str(decision["choice"]), bool(decision["fallback"]),
-                float(decision["driven_m"]), float(decision["progress_m"])))
+                float(decision["driven_m"]), float(decision["progress_m"]),
+                line.get("recording")))
     found.sort(key=lambda d: (-d.excess_m, d.scene_id, d.episode_id, d.step))
     return found[:count]

@@ -9,6 +9,8 @@ The PNG plots sit beside it and are linked.
 
 from __future__ import annotations
 
+from pathlib import PurePath
+
 from effinav.eval.failures import FAILURE_CAUSES
 from effinav.eval.path_split import PathSplit
 
@@ -89,9 +91,10 @@ SPLIT_NOTE = ("Each success's moves, split by the mode of the step that made the
 
 DECISIONS_NOTE = ("The exploration choices whose search moves drove furthest beyond the progress "
                   "they made toward the goal (geodesic metres), over every episode. Each owns "
-                  "the search moves up to the next choice. To look at one, record its episode "
-                  "(`effinav run --episodes FILE --episode-id ID ...`, or the evaluation again "
-                  "with `--record all`): `effinav inspect REC.rrd` lists its choices with "
+                  "the search moves up to the next choice. To look at one, take its recording "
+                  "(where the run kept it) or record its episode (`effinav run --episodes FILE "
+                  "--episode-id ID ...`, or the evaluation again with `--record all`): "
+                  "`effinav inspect REC.rrd` lists its choices with "
                   "these metres, and `effinav inspect REC.rrd --step N` (or the viewer at that "
                   "step) shows what the VLM was shown and answered.")
 
@@ -100,10 +103,16 @@ def decisions_table(decisions: list[dict]) -> list[str]:
     """The summary's ``costliest_decisions`` (effinav.eval.decisions) as a table."""
     return table(
         ["episode", "scene", "goal", "success", "step", "choice", "driven m",
-         "toward the goal m", "excess m"],
+         "toward the goal m", "excess m", "recording"],
         [[d["episode_id"], f"`{d['scene_id']}`", d["goal"], "yes" if d["success"] else "no",
-          d["step"], d["choice"], *map(_metres, (d["driven_m"], d["progress_m"], d["excess_m"]))]
+          d["step"], d["choice"], *map(_metres, (d["driven_m"], d["progress_m"], d["excess_m"])),
+          _recording(d.get("recording"))]
          for d in decisions])
+
+
+def _recording(path: str | None) -> str:
+    """A kept recording by file name (they all lie in the run's recordings/), else "-"."""
+    return "-" if not path else f"`recordings/{PurePath(path).name}`"
 
 
 def split_table(rows: list[tuple[str, PathSplit]]) -> list[str]:
