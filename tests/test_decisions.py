@@ -13,7 +13,7 @@ from app.runner import run_episode
 from app.sinks import SinkOptions, open_recording
 from effinav.agents.effinav_agent import EffiNavAgent
 from effinav.envs.sim_env import SimEnv
-from effinav.eval.decisions import costliest_decisions
+from effinav.eval.decisions import ChoiceTotals, choice_totals, costliest_decisions
 from effinav.eval.evidence import EpisodeEvidence, EvidenceCollector
 from effinav.eval.report import render_report
 from effinav.eval.summary import summarize_run
@@ -94,6 +94,23 @@ def test_the_run_lists_its_largest_excesses_first_failures_included():
     assert [d.step for d in costliest_decisions(lines, count=1)] == [40]
 
 
+def test_a_runs_choices_add_up_with_the_costliest_tenths_share():
+    lines = [result("a", [choice(12, 3.0, 3.0), choice(40, 3.0, -2.0)]),
+             result("b", [choice(20, 4.0, 1.0, fallback=True), choice(30, 9.0, None)],
+                    success=False),
+             {"episode_id": "old", "scene_id": "house", "success": True, "evidence": {}}]
+    totals = choice_totals(lines)
+    # Excesses 5, 3 and 0 (the unknown progress has none); the costliest tenth is one choice.
+    assert totals.as_json() == {"episodes": 2, "choices": 4, "fallbacks": 1, "driven_m": 19.0,
+                                "excess_m": 8.0, "costliest_tenth_m": 5.0,
+                                "costliest_tenth_share": 0.625}
+    assert ChoiceTotals.from_json(totals.as_json()) == totals
+    assert totals.text() == ("4 choices in 2 episodes (1 of them fallbacks no VLM chose), "
+                             "19.0 m driven on them, 8.0 m of excess; the costliest tenth of "
+                             "the choices holds 62 % of it.")
+    assert choice_totals([lines[2]]) is None
+
+
 def test_summary_and_report_name_the_costliest_choices():
     kept = {**result("b", [choice(7, 2.0, 0.0)], success=False),
             "recording": "/runs/x/recordings/effinav-house-b.rrd"}
@@ -104,7 +121,9 @@ def test_summary_and_report_name_the_costliest_choices():
         "choice": "VLM chose region 40", "fallback": False, "driven_m": 3.0,
         "progress_m": -2.0, "excess_m": 5.0, "recording": None}
     assert summary["costliest_decisions"][1]["recording"] == kept["recording"]
+    assert summary["choice_totals"] == choice_totals(lines).as_json()
     report = render_report(summary)
+    assert choice_totals(lines).text() in report
     assert "## Costliest decisions" in report and "effinav inspect REC.rrd --step N" in report
     assert "| a | `house` | bed | yes | 40 | VLM chose region 40 | 3.0 | -2.0 | 5.0 | - |" in report
     assert ("| b | `house` | bed | no | 7 | VLM chose region 7 | 2.0 | 0.0 | 2.0 | "

@@ -28,7 +28,8 @@ MAX_STEPS = "40"
 HABITAT_SCENE = "hm3d_v0.2/val/00800-TEEsavR23oF/TEEsavR23oF.basis.glb"
 SUMMARY_KEYS = {"SR", "SPL", "EoS", "episodes", "errors", "per_scene", "eos_across_scenes",
                 "per_category", "failures", "failures_by_category", "vlm_calls_per_episode",
-                "path_split", "costliest_decisions", "agent", "vlm", "config", "max_steps"}
+                "path_split", "choice_totals", "costliest_decisions", "agent", "vlm", "config",
+                "max_steps"}
 
 
 def effinav(*args: str, timeout: float = 240) -> subprocess.CompletedProcess:
@@ -278,6 +279,13 @@ def test_compare_prints_both_runs_and_writes_nothing(first_run, tmp_path, capsys
     assert "| run | episodes | SR↑ | SPL↑ | EoS↑ |" in text and "ΔSPL" in text
     assert "Episodes where success differs: 1" in text
     assert f"| `{flipped['scene_id']}` | {flipped['episode_id']} |" in text
+    from effinav.eval.decisions import choice_totals
+
+    common = choice_totals(lines[:-1])
+    assert common.choices > 0
+    for run in "AB":  # the flip changed a success, not the path
+        assert (f"| {run} | {common.episodes} | {common.choices} | 0 | {common.driven_m:.1f} | "
+                f"{common.excess_m:.1f} |") in text
     assert {p: p.stat().st_mtime_ns for d in (a, b) for p in d.rglob("*")} == before
 
 

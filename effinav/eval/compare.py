@@ -12,6 +12,7 @@ came from the exploration decisions.
 
 from __future__ import annotations
 
+from effinav.eval.decisions import choice_totals
 from effinav.eval.metrics import aggregate
 from effinav.eval.paired import paired_ratio
 from effinav.eval.path_split import episode_split, path_split
@@ -41,6 +42,7 @@ def compare_runs(name_a: str, lines_a: list[dict], name_b: str, lines_b: list[di
                    pct(r.overall.eos)] for run, r in (("A", report_a), ("B", report_b))])
     out += ["", *_spl_gain(common, a, b)]
     out += _path_splits(common, a, b)
+    out += _choices(common, a, b)
     out += ["", "Per scene (B - A, percentage points):", ""]
     rows = []
     for scene, sa in report_a.per_scene.items():
@@ -101,6 +103,21 @@ def _path_splits(common: list, a: dict, b: dict) -> list[str]:
     rows = [(run, path_split([lines[k] for k in both])) for run, lines in (("A", a), ("B", b))]
     return ["", f"Where the path went, on the {len(both)} episodes both succeeded in. "
                 f"{SPLIT_NOTE}", "", *split_table(rows)]
+
+
+def _choices(common: list, a: dict, b: dict) -> list[str]:
+    """Each run's exploration choices on the common episodes (effinav.eval.decisions), failures
+    included; nothing unless both runs' lines list them."""
+    totals = [(run, choice_totals([lines[k] for k in common])) for run, lines in
+              (("A", a), ("B", b))]
+    if any(t is None for _, t in totals):
+        return []
+    rows = [[run, t.episodes, t.choices, t.fallbacks, f"{t.driven_m:.1f}", f"{t.excess_m:.1f}",
+             pct(t.costliest_tenth_share)] for run, t in totals]
+    return ["", "Exploration choices (driven less progress toward the goal is their excess; "
+                "see report.md's costliest decisions):", "",
+            *table(["run", "episodes", "choices", "fallbacks", "driven m", "excess m",
+                    "% of it in the costliest tenth"], rows)]
 
 
 def _largest_changes(common: list, a: dict, b: dict) -> list[str]:

@@ -14,6 +14,7 @@ is listed.
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 
 from effinav.eval.results import result_key
@@ -47,6 +48,58 @@ class CostlyDecision:
 
     def as_json(self) -> dict:
         return {**asdict(self), "excess_m": round(self.excess_m, 3)}
+
+
+@dataclass(frozen=True)
+class ChoiceTotals:
+    """All the choices of a run, and how much of their excess the costliest tenth holds: the
+    more it holds, the more a few frames explain the run's waste."""
+
+    episodes: int
+    """Episodes whose lines list their choices (an older file's lines list none)."""
+    choices: int
+    fallbacks: int
+    driven_m: float
+    excess_m: float
+    """Over the choices whose progress is known."""
+    costliest_tenth_m: float
+    """The excess of the costliest tenth of those choices (at least one)."""
+
+    @property
+    def costliest_tenth_share(self) -> float | None:
+        return self.costliest_tenth_m / self.excess_m if self.excess_m > 0 else None
+
+    def as_json(self) -> dict:
+        share = self.costliest_tenth_share
+        return {**{k: round(v, 3) if isinstance(v, float) else v
+                   for k, v in asdict(self).items()},
+                "costliest_tenth_share": None if share is None else round(share, 3)}
+
+    @classmethod
+    def from_json(cls, data: dict) -> ChoiceTotals:
+        return cls(**{k: v for k, v in data.items() if k != "costliest_tenth_share"})
+
+    def text(self) -> str:
+        share = self.costliest_tenth_share
+        held = "" if share is None else (
+            f"; the costliest tenth of the choices holds {100 * share:.0f} % of it")
+        fallbacks = f" ({self.fallbacks} of them fallbacks no VLM chose)" if self.fallbacks else ""
+        return (f"{self.choices} choices in {self.episodes} episodes{fallbacks}, "
+                f"{self.driven_m:.1f} m driven on them, {self.excess_m:.1f} m of excess{held}.")
+
+
+def choice_totals(lines: list[dict]) -> ChoiceTotals | None:
+    """Every choice of ``lines`` added up; None when no line lists its choices."""
+    listed = [(line.get("evidence") or {}).get("decisions") for line in lines]
+    listed = [decisions for decisions in listed if decisions is not None]
+    every = [d for decisions in listed for d in decisions]
+    if not listed:
+        return None
+    excesses = sorted((float(d["driven_m"]) - float(d["progress_m"]) for d in every
+                       if d.get("progress_m") is not None), reverse=True)
+    tenth = excesses[:math.ceil(len(excesses) / 10)]
+    return ChoiceTotals(len(listed), len(every), sum(bool(d["fallback"]) for d in every),
+                        sum(float(d["driven_m"]) for d in every), sum(excesses), sum(tenth))
 
 
 def costliest_decisions(lines: list[dict], count: int = SHOWN) -> list[CostlyDecision]:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from pathlib import PurePath
 
+from effinav.eval.decisions import ChoiceTotals
 from effinav.eval.failures import FAILURE_CAUSES
 from effinav.eval.path_split import PathSplit
 
@@ -73,6 +74,8 @@ def render_report(summary: dict) -> str:
         out += split_table([(method_name(s), PathSplit.from_json(s["path_split"]))])
     if s.get("costliest_decisions"):
         out += ["", "## Costliest decisions", "", DECISIONS_NOTE, ""]
+        if s.get("choice_totals"):
+            out += [ChoiceTotals.from_json(s["choice_totals"]).text(), ""]
         out += decisions_table(s["costliest_decisions"])
     out += _failure_tables(s)
     out += ["", "## Plots", ""]

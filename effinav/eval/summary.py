@@ -14,7 +14,7 @@ import re
 import statistics
 from collections import Counter
 
-from effinav.eval.decisions import costliest_decisions
+from effinav.eval.decisions import choice_totals, costliest_decisions
 from effinav.eval.failures import FAILURE_CAUSES
 from effinav.eval.metrics import EpisodeMetrics, Summary, aggregate, summarize
 from effinav.eval.path_split import path_split
@@ -75,6 +75,7 @@ def summarize_run(lines: list[dict], run: dict) -> dict:
         "episodes_with_vlm_errors": sum(
             1 for line in lines if (line.get("evidence") or {}).get("vlm_errors")),
         "path_split": split.as_json() if (split := path_split(lines)) else None,
+        "choice_totals": totals.as_json() if (totals := choice_totals(lines)) else None,
         "costliest_decisions": [d.as_json() for d in costliest_decisions(lines)],
         **run,
     }
