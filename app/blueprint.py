@@ -120,11 +120,14 @@ def outcome_view(prefix: str = "") -> rrb.TextDocumentView:
 
 
 def documents_tabs() -> rrb.Tabs:
-    """The episode in words: what was asked, how it ended, and why the agent acts as it does."""
+    """The episode in words: what was asked, how it ended, why the agent acts as it does, and
+    the table of its exploration choices (``effinav inspect`` adds what each cost)."""
     return rrb.Tabs(
         rrb.TextDocumentView(name="description", origin="/description"),
         outcome_view(),
         rrb.TextDocumentView(name="reason", origin="/agent/reason"),
+        rrb.DataframeView(name="choices", origin="/agent/choice",  # a row per choice
+                          query=rrb.archetypes.DataframeQuery(timeline="step")),
         rrb.TextDocumentView(name="episode info", origin="/episode/info"),
     )
 

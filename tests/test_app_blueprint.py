@@ -26,6 +26,8 @@ def test_episode_blueprint_shows_every_part_of_the_run():
             "TextDocumentView"} <= kinds
     camera = next(v for v in shown if str(v.origin) == "/camera" and v.name == "camera")
     assert "$origin/candidates/**" in camera.contents and "$origin/detections" in camera.contents
+    choices = next(v for v in shown if v.name == "choices")
+    assert isinstance(choices, rrb.DataframeView) and str(choices.origin) == "/agent/choice"
     map_view = next(v for v in shown if str(v.origin) == "/map")
     assert {"$origin/path", "$origin/agent/**", "$origin/frontiers"} <= set(map_view.contents)
 

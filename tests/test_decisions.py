@@ -82,11 +82,17 @@ def choice(step: int, driven: float, progress: float | None, fallback: bool = Fa
             "driven_m": driven, "progress_m": progress}
 
 
+def two_episodes_and_an_old_line() -> list[dict]:
+    """A success with a pick that led away, a failure with a fallback and a choice whose
+    progress is unknown, and a line from before choices were listed."""
+    return [result("a", [choice(12, 3.0, 3.0), choice(40, 3.0, -2.0)]),
+            result("b", [choice(20, 4.0, 1.0, fallback=True), choice(30, 9.0, None)],
+                   success=False),
+            {"episode_id": "old", "scene_id": "house", "success": True, "evidence": {}}]
+
+
 def test_the_run_lists_its_largest_excesses_first_failures_included():
-    lines = [result("a", [choice(12, 3.0, 3.0), choice(40, 3.0, -2.0)]),
-             result("b", [choice(20, 4.0, 1.0, fallback=True), choice(30, 9.0, None)],
-                    success=False),
-             {"episode_id": "old", "scene_id": "house", "success": True, "evidence": {}}]
+    lines = two_episodes_and_an_old_line()
     top = costliest_decisions(lines)
     assert [(d.episode_id, d.step, d.excess_m) for d in top] == [
         ("a", 40, 5.0), ("b", 20, 3.0), ("a", 12, 0.0)]  # unknown progress is not ranked
@@ -95,10 +101,7 @@ def test_the_run_lists_its_largest_excesses_first_failures_included():
 
 
 def test_a_runs_choices_add_up_with_the_costliest_tenths_share():
-    lines = [result("a", [choice(12, 3.0, 3.0), choice(40, 3.0, -2.0)]),
-             result("b", [choice(20, 4.0, 1.0, fallback=True), choice(30, 9.0, None)],
-                    success=False),
-             {"episode_id": "old", "scene_id": "house", "success": True, "evidence": {}}]
+    lines = two_episodes_and_an_old_line()
     totals = choice_totals(lines)
     # Excesses 5, 3 and 0 (the unknown progress has none); the costliest tenth is one choice.
     assert totals.as_json() == {"episodes": 2, "choices": 4, "fallbacks": 1, "driven_m": 19.0,
