@@ -250,7 +250,7 @@ def choices(recording: Recording) -> list[dict]:
              for row in recording.rows("agent/choice") if row.step is not None]
     path = _scalars_by_step(recording, "metrics/path_length")
     distance = _scalars_by_step(recording, "metrics/distance_to_goal")
-    modes = dict(_mode_changes(recording))
+    modes = dict(mode_changes(recording))
     steps = sorted(path)  # every logged step has a path length
     made, mode = 0, None  # how many choices were made by the step at hand; its mode
     for here, there in zip(steps, steps[1:], strict=False):  # the move from here to there
@@ -279,7 +279,7 @@ def _scalars_by_step(recording: Recording, entity: str) -> dict[int, float]:
             if row.step is not None}
 
 
-def _mode_changes(recording: Recording) -> list[tuple[int, str]]:
+def mode_changes(recording: Recording) -> list[tuple[int, str]]:
     """(step, mode) of every change of the agent's mode, in step order."""
     return [(row.step, row.first("StateChange:state")) for row in recording.rows("agent/mode")
             if row.step is not None]

@@ -126,6 +126,17 @@ def test_inspect_marks_the_costliest_choice(tmp_path, capsys):
             "excess   0.50 m  scripted step 4  <- costliest") in out
 
 
+def test_a_recording_from_before_choices_were_logged_says_so(recorded, capsys):
+    from app.commands.inspect import SUMMARY_CONTENT, print_report, summarise
+
+    older = Recording(recorded, content=[c for c in SUMMARY_CONTENT if c != "/agent/choice"])
+    report = summarise(older)
+    assert report["choices"] == [] and report["choices_logged"] is False
+    print_report(report)
+    assert "exploration choices: none logged" in capsys.readouterr().out
+    assert summarise(Recording(recorded))["choices_logged"] is True
+
+
 def test_inspect_dump_writes_png(recorded, tmp_path, capsys):
     assert main(["inspect", str(recorded), "--step", str(DECISION_STEP), "--dump",
                  str(tmp_path)]) == 0

@@ -24,6 +24,7 @@ from app.recording_reader import (
     choices,
     events,
     exchanges,
+    mode_changes,
     not_offered,
     outcome,
     vlm_images,
@@ -83,7 +84,15 @@ def summarise(recording: Recording, step: int | None = None) -> dict:
         "recording_id": recording.recording_id, "logged_steps": len(recording.steps()),
         "truncated": recording.truncated, "exchanges": found, "anomalies": anomalies,
         "not_offered": left_out, "choices": chosen, "outcome": outcome(recording),
+        "choices_logged": choices_logged(recording),
     }
+
+
+def choices_logged(recording: Recording) -> bool:
+    """False for a recording whose agent explored but that holds no ``agent/choice`` row: one
+    made before choices were logged, where an empty list would say the agent chose nothing."""
+    return bool(recording.rows("agent/choice")) or all(
+        mode != "explore" for _, mode in mode_changes(recording))
 
 
 def _require_step(recording: Recording, step: int) -> None:
@@ -140,13 +149,17 @@ def print_report(report: dict) -> None:
     print(f"regions not offered to the VLM: {len(report['not_offered'])}")
     for r in report["not_offered"]:
         print(f"  step {r['step']:4d} region {r['region']:3d} {r['why']:11s} (view {r['view']})")
-    print_choices(report["choices"])
+    print_choices(report["choices"], report["choices_logged"])
     for path in report.get("dumped", []):
         print(f"wrote {path}")
 
 
-def print_choices(chosen: list[dict]) -> None:
+def print_choices(chosen: list[dict], logged: bool = True) -> None:
     """The exploration choices in step order, the costliest (largest excess) marked."""
+    if not logged:
+        print("exploration choices: none logged (the agent explored, but this recording was "
+              "made before effinav logged agent/choice)")
+        return
     fallbacks = sum(c["fallback"] for c in chosen)
     known = [c for c in chosen if c["excess_m"] is not None]
     print(f"exploration choices: {len(chosen)} ({fallbacks} of them fallbacks no VLM chose), "
