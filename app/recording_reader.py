@@ -274,6 +274,13 @@ def choices(recording: Recording) -> list[dict]:
     return found
 
 
+def choices_logged(recording: Recording) -> bool:
+    """False for a recording whose agent explored but that holds no ``agent/choice`` row: one
+    made before choices were logged, where an empty list would say the agent chose nothing."""
+    return bool(recording.rows("agent/choice")) or all(
+        mode != "explore" for _, mode in mode_changes(recording))
+
+
 def _scalars_by_step(recording: Recording, entity: str) -> dict[int, float]:
     return {row.step: row.first("Scalars:scalars") for row in recording.rows(entity)
             if row.step is not None}

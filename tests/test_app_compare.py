@@ -99,6 +99,14 @@ def test_each_side_says_what_its_choices_cost(runs):
     assert facts[1] == {"choices": 2, "choice_excess_m": 0.5, "costliest_choice_step": RETRY_STEP}
 
 
+
+def test_a_recording_from_before_choices_were_logged_has_no_count(runs):
+    from app.commands.compare import SUMMARY_CONTENT, run_facts
+
+    older = Recording(runs[0], [c for c in SUMMARY_CONTENT if c != "/agent/choice"])
+    assert run_facts(older)["choices"] is None  # not 0: the agent did explore
+
+
 def test_reader_sees_prefixed_runs_unchanged(runs, tmp_path):
     out = tmp_path / "ab.rrd"
     main(["compare", str(runs[0]), str(runs[1]), "--out", str(out)])

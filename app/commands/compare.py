@@ -23,6 +23,7 @@ from app.recording_reader import (
     Recording,
     actions,
     choices,
+    choices_logged,
     episode_info,
     exchanges,
     last_scalar,
@@ -91,7 +92,8 @@ def run_facts(recording: Recording) -> dict:
         "episode": {key: info.get(key) for key in EPISODE_KEYS},
         "success": result.get("success"), "stop_reason": result.get("stop_reason"),
         "spl": result.get("spl"), "steps": result.get("steps", len(actions(recording))),
-        "path_length": path_length, "choices": len(chosen),
+        "path_length": path_length,
+        "choices": len(chosen) if choices_logged(recording) else None,
         "choice_excess_m": round(sum(c["excess_m"] for c in known), 3) if known else None,
         "costliest_choice_step": costliest["step"] if costliest else None,
     }

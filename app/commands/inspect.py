@@ -22,9 +22,9 @@ from app.recording_reader import (
     Recording,
     camera_rgb,
     choices,
+    choices_logged,
     events,
     exchanges,
-    mode_changes,
     not_offered,
     outcome,
     vlm_images,
@@ -87,12 +87,6 @@ def summarise(recording: Recording, step: int | None = None) -> dict:
         "choices_logged": choices_logged(recording),
     }
 
-
-def choices_logged(recording: Recording) -> bool:
-    """False for a recording whose agent explored but that holds no ``agent/choice`` row: one
-    made before choices were logged, where an empty list would say the agent chose nothing."""
-    return bool(recording.rows("agent/choice")) or all(
-        mode != "explore" for _, mode in mode_changes(recording))
 
 
 def _require_step(recording: Recording, step: int) -> None:
