@@ -88,7 +88,6 @@ def summarise(recording: Recording, step: int | None = None) -> dict:
     }
 
 
-
 def _require_step(recording: Recording, step: int) -> None:
     """A step the recording does not hold is an error, not an empty report."""
     steps = recording.steps()
@@ -156,7 +155,8 @@ def print_choices(chosen: list[dict], logged: bool = True) -> None:
         return
     fallbacks = sum(c["fallback"] for c in chosen)
     known = [c for c in chosen if c["excess_m"] is not None]
-    print(f"exploration choices: {len(chosen)} ({fallbacks} of them fallbacks no VLM chose), "
+    among = f" ({fallbacks} of them fallbacks no VLM chose)" if fallbacks else ""
+    print(f"exploration choices: {len(chosen)}{among}, "
           f"{sum(c['driven_m'] for c in chosen):.1f} m driven on them")
     costliest = max(known, key=lambda c: c["excess_m"]) if known else None
     for c in chosen:

@@ -97,9 +97,9 @@ DECISIONS_NOTE = ("The exploration choices whose search moves drove furthest bey
                   "the search moves up to the next choice. To look at one, take its recording "
                   "(where the run kept it) or record its episode (`effinav run --episodes FILE "
                   "--episode-id ID ...`, or the evaluation again with `--record all`): "
-                  "`effinav inspect REC.rrd` lists its choices with "
-                  "these metres, and `effinav inspect REC.rrd --step N` (or the viewer at that "
-                  "step) shows what the VLM was shown and answered.")
+                  "`effinav inspect REC.rrd` lists its choices with these metres, and "
+                  "`effinav inspect REC.rrd --step N` (or the viewer at that step) shows what "
+                  "the VLM was shown and answered.")
 
 
 def decisions_table(decisions: list[dict]) -> list[str]:
