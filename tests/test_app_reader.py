@@ -137,6 +137,24 @@ def test_a_recording_from_before_choices_were_logged_says_so(recorded, capsys):
     assert summarise(Recording(recorded))["choices_logged"] is True
 
 
+def test_inspect_costliest_keeps_those_choices_and_what_was_asked_at_them(tmp_path, capsys):
+    astray = scripted_recording(tmp_path / "astray.rrd", astray=True)
+    assert main(["inspect", str(astray), "--costliest", "1", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert [(c["step"], c["excess_m"]) for c in report["choices"]] == [(RETRY_STEP, 0.5)]
+    assert {e["step"] for e in report["exchanges"]} == {RETRY_STEP}
+    assert {a["step"] for a in report["anomalies"]} == {RETRY_STEP}
+    assert main(["inspect", str(astray), "--costliest", "5"]) == 0
+    out = capsys.readouterr().out
+    assert "exploration choices, the 2 costliest (1 of them fallbacks no VLM chose)" in out
+    first, second = f"step {RETRY_STEP:4d} chosen", f"step {DECISION_STEP:4d} fallback"
+    assert out.index(first) < out.index(second)  # costliest first
+    for flags, words in ((["--costliest", "0"], "--costliest must be at least 1, got 0"),
+                         (["--costliest", "1", "--step", "2"], "give --step N or --costliest N")):
+        assert main(["inspect", str(astray), *flags]) == 2
+        assert words in capsys.readouterr().err
+
+
 def test_inspect_dump_writes_png(recorded, tmp_path, capsys):
     assert main(["inspect", str(recorded), "--step", str(DECISION_STEP), "--dump",
                  str(tmp_path)]) == 0

@@ -47,6 +47,9 @@ def register(sub) -> None:
                         help='print {"exchanges": [...], "anomalies": [...], '
                              '"not_offered": [...], "choices": [...], "outcome": {...}}')
     parser.add_argument("--step", type=int, help="only this step")
+    parser.add_argument("--costliest", type=int, metavar="N",
+                        help="only the N exploration choices with the largest excess, costliest "
+                             "first, with what was asked and answered at their steps")
     parser.add_argument("--dump", metavar="DIR",
                         help="with --step: write that step's VLM images and camera frame here")
     parser.set_defaults(handler=main)
@@ -55,9 +58,13 @@ def register(sub) -> None:
 def main(args) -> int:
     if args.dump and args.step is None:
         raise ValueError("--dump needs --step N: which step's images to write")
+    if args.costliest is not None and args.step is not None:
+        raise ValueError("give --step N or --costliest N, not both")
+    if args.costliest is not None and args.costliest < 1:
+        raise ValueError(f"--costliest must be at least 1, got {args.costliest}")
     content = None if args.dump else SUMMARY_CONTENT
     recording = Recording(args.recording, content=content)
-    report = summarise(recording, args.step)
+    report = summarise(recording, args.step, args.costliest)
     if args.dump:
         report["dumped"] = dump_step(recording, args.step, Path(args.dump))
     if args.json:
@@ -67,24 +74,31 @@ def main(args) -> int:
     return 0
 
 
-def summarise(recording: Recording, step: int | None = None) -> dict:
+def summarise(recording: Recording, step: int | None = None,
+              costliest: int | None = None) -> dict:
     """The JSON report: exchanges, anomalies, regions not offered, exploration choices and
-    outcome (filtered to ``step`` if given: a choice made at that step, with its metres)."""
+    outcome. Filtered to ``step`` if given (a choice made at that step, with its metres), or
+    to the steps of the ``costliest`` choices, listed costliest first."""
     found = exchanges(recording)
     anomalies = events(recording)
     left_out = not_offered(recording)
     chosen = choices(recording)
     if step is not None:
         _require_step(recording, step)
-        found = [e for e in found if e["step"] == step]
-        anomalies = [a for a in anomalies if a["step"] == step]
-        left_out = [r for r in left_out if r["step"] == step]
-        chosen = [c for c in chosen if c["step"] == step]
+    if costliest is not None:
+        chosen = sorted((c for c in chosen if c["excess_m"] is not None),
+                        key=lambda c: (-c["excess_m"], c["step"]))[:costliest]
+    if step is not None or costliest is not None:
+        steps = {step} if step is not None else {c["step"] for c in chosen}
+        found = [e for e in found if e["step"] in steps]
+        anomalies = [a for a in anomalies if a["step"] in steps]
+        left_out = [r for r in left_out if r["step"] in steps]
+        chosen = [c for c in chosen if c["step"] in steps]
     return {
         "recording_id": recording.recording_id, "logged_steps": len(recording.steps()),
         "truncated": recording.truncated, "exchanges": found, "anomalies": anomalies,
         "not_offered": left_out, "choices": chosen, "outcome": outcome(recording),
-        "choices_logged": choices_logged(recording),
+        "choices_logged": choices_logged(recording), "costliest": costliest,
     }
 
 
@@ -142,27 +156,29 @@ def print_report(report: dict) -> None:
     print(f"regions not offered to the VLM: {len(report['not_offered'])}")
     for r in report["not_offered"]:
         print(f"  step {r['step']:4d} region {r['region']:3d} {r['why']:11s} (view {r['view']})")
-    print_choices(report["choices"], report["choices_logged"])
+    print_choices(report["choices"], report["choices_logged"], report.get("costliest"))
     for path in report.get("dumped", []):
         print(f"wrote {path}")
 
 
-def print_choices(chosen: list[dict], logged: bool = True) -> None:
-    """The exploration choices in step order, the costliest (largest excess) marked."""
+def print_choices(chosen: list[dict], logged: bool = True, costliest: int | None = None) -> None:
+    """The exploration choices in step order, the costliest (largest excess) marked; or, with
+    ``costliest``, the ones ``summarise`` kept, costliest first."""
     if not logged:
         print("exploration choices: none logged (the agent explored, but this recording was "
               "made before effinav logged agent/choice)")
         return
     fallbacks = sum(c["fallback"] for c in chosen)
-    known = [c for c in chosen if c["excess_m"] is not None]
     among = f" ({fallbacks} of them fallbacks no VLM chose)" if fallbacks else ""
-    print(f"exploration choices: {len(chosen)}{among}, "
+    which = f": {len(chosen)}" if costliest is None else f", the {len(chosen)} costliest"
+    print(f"exploration choices{which}{among}, "
           f"{sum(c['driven_m'] for c in chosen):.1f} m driven on them")
-    costliest = max(known, key=lambda c: c["excess_m"]) if known else None
+    known = [c for c in chosen if c["excess_m"] is not None]
+    worst = max(known, key=lambda c: c["excess_m"]) if known else None
     for c in chosen:
         progress = "progress ?" if c["progress_m"] is None else (
             f"progress {c['progress_m']:6.2f} m excess {c['excess_m']:6.2f} m")
-        mark = "  <- costliest" if c is costliest and c["excess_m"] > 0 else ""
+        mark = "  <- costliest" if c is worst and c["excess_m"] > 0 else ""
         print(f"  step {c['step']:4d} {'fallback' if c['fallback'] else 'chosen':8s} "
               f"driven {c['driven_m']:6.2f} m {progress}  {c['choice'][:60]}{mark}")
 
