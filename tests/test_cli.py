@@ -29,6 +29,24 @@ def test_every_subcommand_has_help_with_an_example(command):
     assert "example:" in result.stdout and "effinav" in result.stdout
 
 
+def test_the_demo_runs_a_whole_effinav_episode_and_says_how_to_read_it(tmp_path):
+    """The quick start's first command (``./quickstart.sh demo`` runs ``effinav demo``)."""
+    from app.commands.inspect import summarise
+    from app.recording_reader import Recording
+
+    out = tmp_path / "demo.rrd"
+    result = effinav("demo", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.strip().splitlines()
+    assert lines[0].startswith("demo: the effinav agent (VLM: the offline oracle stand-in) found")
+    assert lines[1] == f"open it with: rerun {out}   (or: effinav replay {out} --serve)"
+    assert lines[2] == f"where its choices lost most: effinav inspect {out} --costliest 3"
+    report = summarise(Recording(out), costliest=3)
+    assert report["outcome"]["success"] and report["exchanges"]  # the stand-in was asked
+    assert 1 <= len(report["choices"]) <= 3
+    assert {e["step"] for e in report["exchanges"]} <= {c["step"] for c in report["choices"]}
+
+
 def test_run_frontier_prints_one_line_json_summary(tmp_path):
     out = tmp_path / "run.rrd"
     result = effinav("run", "--env", "sim", "--agent", "frontier", "--goal", "bed", "--seed", "7",

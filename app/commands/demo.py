@@ -1,7 +1,8 @@
 """``effinav demo``: one complete episode in a generated house, recorded for the viewer.
 
 It needs no model, no data and no GPU: the house is generated from the seed, and the agent's
-VLM is the offline stand-in. It ends with a one-line pointer for opening the recording.
+VLM is the offline stand-in. It ends with pointers for opening the recording and for reading
+its costliest choices.
 """
 
 from __future__ import annotations
@@ -49,4 +50,5 @@ def main(args) -> int:
     if outcome.recording:
         print(f"open it with: rerun {outcome.recording}   (or: effinav replay "
               f"{outcome.recording} --serve)")
+        print(f"where its choices lost most: effinav inspect {outcome.recording} --costliest 3")
     return exit_code(outcome)
