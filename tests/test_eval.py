@@ -279,8 +279,11 @@ def test_compare_prints_both_runs_and_writes_nothing(first_run, tmp_path, capsys
     assert "| run | episodes | SR↑ | SPL↑ | EoS↑ |" in text and "ΔSPL" in text
     assert "Episodes where success differs: 1" in text
     assert f"| `{flipped['scene_id']}` | {flipped['episode_id']} |" in text
-    from effinav.eval.decisions import choice_totals
+    from effinav.eval.decisions import choice_totals, costliest_decisions
 
+    (top,) = costliest_decisions([flipped], count=1)  # its path is the same in both runs
+    mark = f"{top.step}: {round(top.excess_m, 1) + 0.0:.1f}"
+    assert f"| {mark} | {mark} |" in text.split("the largest changes each way")[1]
     common = choice_totals(lines[:-1])
     assert common.choices > 0
     for run in "AB":  # the flip changed a success, not the path

@@ -12,7 +12,7 @@ came from the exploration decisions.
 
 from __future__ import annotations
 
-from effinav.eval.decisions import choice_totals
+from effinav.eval.decisions import choice_totals, costliest_decisions
 from effinav.eval.metrics import aggregate
 from effinav.eval.paired import paired_ratio
 from effinav.eval.path_split import episode_split, path_split
@@ -132,11 +132,20 @@ def _largest_changes(common: list, a: dict, b: dict) -> list[str]:
     rows = [[f"`{k[0]}`", k[1], a[k].get("goal"),
              f"{float(a[k].get('geodesic_distance') or 0.0):.1f}",
              f"{_spl(a[k]):.2f}", f"{_spl(b[k]):.2f}", f"{_spl(b[k]) - _spl(a[k]):+.2f}",
-             a[k].get("steps", "-"), b[k].get("steps", "-"), _calls(b[k])] for k in picks]
+             a[k].get("steps", "-"), b[k].get("steps", "-"), _calls(b[k]),
+             _costliest_choice(a[k]), _costliest_choice(b[k])] for k in picks]
     return [f"Episodes whose SPL differs: {len(moved)}; the largest changes each way "
-            f"(at most {MOST_CHANGED}):", "",
+            f"(at most {MOST_CHANGED}), with each run's costliest choice (step: excess m), "
+            "the step to open first:", "",
             *table(["scene", "episode", "goal", "geodesic m", "SPL A", "SPL B", "ΔSPL",
-                    "steps A", "steps B", "VLM calls B"], rows)]
+                    "steps A", "steps B", "VLM calls B", "costliest choice A",
+                    "costliest choice B"], rows)]
+
+
+def _costliest_choice(line: dict) -> str:
+    """The episode's choice with the largest excess as "step: metres", or "-"."""
+    top = costliest_decisions([line], count=1)
+    return f"{top[0].step}: {round(top[0].excess_m, 1) + 0.0:.1f}" if top else "-"  # no "-0.0"
 
 
 def _delta(x: float | None, y: float | None) -> str:
