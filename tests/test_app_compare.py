@@ -99,7 +99,6 @@ def test_each_side_says_what_its_choices_cost(runs):
     assert facts[1] == {"choices": 2, "choice_excess_m": 0.5, "costliest_choice_step": RETRY_STEP}
 
 
-
 def test_a_recording_from_before_choices_were_logged_has_no_count(runs):
     from app.commands.compare import SUMMARY_CONTENT, run_facts
 
