@@ -153,6 +153,11 @@ def test_inspect_costliest_keeps_those_choices_and_what_was_asked_at_them(tmp_pa
                          (["--costliest", "1", "--step", "2"], "give --step N or --costliest N")):
         assert main(["inspect", str(astray), *flags]) == 2
         assert words in capsys.readouterr().err
+    from app.commands.inspect import SUMMARY_CONTENT, summarise
+
+    robot = Recording(astray, [c for c in SUMMARY_CONTENT if c != "/metrics/distance_to_goal"])
+    with pytest.raises(ValueError, match="holds no distance to it"):
+        summarise(robot, costliest=1)
 
 
 def test_inspect_dump_writes_png(recorded, tmp_path, capsys):

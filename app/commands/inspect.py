@@ -86,8 +86,12 @@ def summarise(recording: Recording, step: int | None = None,
     if step is not None:
         _require_step(recording, step)
     if costliest is not None:
-        chosen = sorted((c for c in chosen if c["excess_m"] is not None),
-                        key=lambda c: (-c["excess_m"], c["step"]))[:costliest]
+        ranked = [c for c in chosen if c["excess_m"] is not None]
+        if chosen and not ranked:
+            raise ValueError(f"--costliest ranks choices by the progress they made toward the "
+                             f"goal, and {recording.path} holds no distance to it (a robot's "
+                             "run): list the choices without --costliest")
+        chosen = sorted(ranked, key=lambda c: (-c["excess_m"], c["step"]))[:costliest]
     if step is not None or costliest is not None:
         steps = {step} if step is not None else {c["step"] for c in chosen}
         found = [e for e in found if e["step"] in steps]
