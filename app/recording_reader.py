@@ -274,6 +274,13 @@ def choices(recording: Recording) -> list[dict]:
     return found
 
 
+def by_excess(chosen: list[dict]) -> list[dict]:
+    """The choices of :func:`choices` whose excess is known, largest first (ties in step
+    order): the one ranking inspect and compare share."""
+    return sorted((c for c in chosen if c["excess_m"] is not None),
+                  key=lambda c: (-c["excess_m"], c["step"]))
+
+
 def choices_logged(recording: Recording) -> bool:
     """False for a recording whose agent explored but that holds no ``agent/choice`` row: one
     made before choices were logged, where an empty list would say the agent chose nothing."""

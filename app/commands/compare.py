@@ -22,6 +22,7 @@ from app.commands.common import add_parser
 from app.recording_reader import (
     Recording,
     actions,
+    by_excess,
     choices,
     choices_logged,
     episode_info,
@@ -85,8 +86,7 @@ def run_facts(recording: Recording) -> dict:
         path_length = last_scalar(recording, "metrics/path_length")
     info = episode_info(recording) or result
     chosen = choices(recording)
-    known = [c for c in chosen if c["excess_m"] is not None]
-    costliest = max(known, key=lambda c: c["excess_m"], default=None)
+    known = by_excess(chosen)
     return {
         "file": str(recording.path), "recording_id": recording.recording_id,
         "episode": {key: info.get(key) for key in EPISODE_KEYS},
@@ -95,7 +95,7 @@ def run_facts(recording: Recording) -> dict:
         "path_length": path_length,
         "choices": len(chosen) if choices_logged(recording) else None,
         "choice_excess_m": round(sum(c["excess_m"] for c in known), 3) if known else None,
-        "costliest_choice_step": costliest["step"] if costliest else None,
+        "costliest_choice_step": known[0]["step"] if known else None,
     }
 
 

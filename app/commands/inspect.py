@@ -20,6 +20,7 @@ import numpy as np
 from app.commands.common import add_parser, make_folder, rounded
 from app.recording_reader import (
     Recording,
+    by_excess,
     camera_rgb,
     choices,
     choices_logged,
@@ -86,12 +87,12 @@ def summarise(recording: Recording, step: int | None = None,
     if step is not None:
         _require_step(recording, step)
     if costliest is not None:
-        ranked = [c for c in chosen if c["excess_m"] is not None]
+        ranked = by_excess(chosen)
         if chosen and not ranked:
             raise ValueError(f"--costliest ranks choices by the progress they made toward the "
                              f"goal, and {recording.path} holds no distance to it (a robot's "
                              "run): list the choices without --costliest")
-        chosen = sorted(ranked, key=lambda c: (-c["excess_m"], c["step"]))[:costliest]
+        chosen = ranked[:costliest]
     if step is not None or costliest is not None:
         steps = {step} if step is not None else {c["step"] for c in chosen}
         found = [e for e in found if e["step"] in steps]
@@ -177,8 +178,8 @@ def print_choices(chosen: list[dict], logged: bool = True, costliest: int | None
     which = f": {len(chosen)}" if costliest is None else f", the {len(chosen)} costliest"
     print(f"exploration choices{which}{among}, "
           f"{sum(c['driven_m'] for c in chosen):.1f} m driven on them")
-    known = [c for c in chosen if c["excess_m"] is not None]
-    worst = max(known, key=lambda c: c["excess_m"]) if known else None
+    ranked = by_excess(chosen)
+    worst = ranked[0] if ranked else None
     for c in chosen:
         progress = "progress ?" if c["progress_m"] is None else (
             f"progress {c['progress_m']:6.2f} m excess {c['excess_m']:6.2f} m")

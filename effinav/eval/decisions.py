@@ -95,16 +95,15 @@ def choice_totals(lines: list[dict]) -> ChoiceTotals | None:
     every = [d for decisions in listed for d in decisions]
     if not listed:
         return None
-    excesses = sorted((float(d["driven_m"]) - float(d["progress_m"]) for d in every
-                       if d.get("progress_m") is not None), reverse=True)
+    excesses = [d.excess_m for d in costliest_decisions(lines, count=None)]
     tenth = excesses[:math.ceil(len(excesses) / 10)]
     return ChoiceTotals(len(listed), len(every), sum(bool(d["fallback"]) for d in every),
                         sum(float(d["driven_m"]) for d in every), sum(excesses), sum(tenth))
 
 
-def costliest_decisions(lines: list[dict], count: int = SHOWN) -> list[CostlyDecision]:
-    """The ``count`` choices with the largest excess over all result lines, largest first
-    (ties in episode and step order). Failures count too: a choice that led away is as
+def costliest_decisions(lines: list[dict], count: int | None = SHOWN) -> list[CostlyDecision]:
+    """The ``count`` choices (None: all) with the largest excess over all result lines,
+    largest first (ties in episode and step order). Failures count too: a choice that led away is as
     wrong there. Lines without decisions (older files, error lines) and choices whose
     progress is unknown give none."""
     found = []
