@@ -48,7 +48,7 @@ def main(argv: list[str] | None = None) -> int:
         sys.stdout.flush()  # here, so that a closed pipe is caught below rather than at exit
         return code
     except USER_ERRORS as exc:
-        print(f"effinav {args.command}: error: {exc}", file=sys.stderr)
+        print(f"effinav {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"effinav {args.command}: interrupted", file=sys.stderr)
@@ -58,6 +58,15 @@ def main(argv: list[str] | None = None) -> int:
         # Python's flush of stdout at exit must not raise again, so stdout goes to devnull.
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
+
+
+def _one_line(exc: Exception) -> str:
+    """The error as the user should read it. A FileNotFoundError raised by ``open`` itself reads
+    "[Errno 2] No such file or directory: 'x'"; it becomes "no file at x". Our own messages
+    (which carry no errno) are kept as they are."""
+    if isinstance(exc, FileNotFoundError) and exc.errno is not None and exc.filename:
+        return f"no file at {exc.filename}"
+    return str(exc)
 
 
 def console() -> None:

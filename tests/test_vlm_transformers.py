@@ -141,6 +141,33 @@ def test_a_missing_folder_is_a_clear_error(tmp_path):
         make_vlm("transformers")
 
 
+@needs_qwen
+@pytest.mark.slow
+@pytest.mark.parametrize("keep, words", [
+    (lambda name: name == "config.json", "Can't load image processor"),
+    (lambda name: name != "model.safetensors", "no file named model.safetensors"),
+], ids=["config only", "no weights"])
+def test_a_folder_that_is_not_a_whole_model_is_one_clear_error(tiny_model_dir, tmp_path,
+                                                                keep, words):
+    """Was an OSError traceback from inside transformers: now one line that names the folder,
+    what transformers missed, and what save_pretrained should have written."""
+    for path in tiny_model_dir.iterdir():
+        if keep(path.name):
+            (tmp_path / path.name).write_bytes(path.read_bytes())
+    with pytest.raises(ValueError, match=r"is not a model folder transformers can load \(.*\); "
+                                         r"it needs what save_pretrained writes") as err:
+        make_vlm("transformers", model=str(tmp_path))
+    assert str(err.value).startswith(f"--vlm-model {tmp_path} ")
+    assert words in str(err.value) and ".)" not in str(err.value)
+
+
+@needs_qwen
+@pytest.mark.slow
+def test_an_unknown_dtype_is_named(tiny_model_dir):
+    with pytest.raises(ValueError, match="dtype 'float33' is not a torch dtype"):
+        make_vlm("transformers", model=str(tiny_model_dir), dtype="float33")
+
+
 def test_missing_extra_is_named(monkeypatch, tmp_path):
     """Runs with or without torch: when it is installed, its import is made to fail."""
     real_import = builtins.__import__

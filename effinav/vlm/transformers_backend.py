@@ -29,6 +29,25 @@ def _import_qwen_deps():
     return torch, transformers, PIL.Image
 
 
+def _load(transformers, path: Path, torch_dtype):
+    """The processor and the model saved in ``path``. A folder that lacks a part of them (no
+    preprocessor config, no weights, an unknown model type) raises transformers' own OSError or
+    ValueError from deep inside; it becomes one ValueError that names the folder, since the
+    user fixes it by pointing ``--vlm-model`` elsewhere."""
+    try:
+        processor = transformers.AutoProcessor.from_pretrained(path, local_files_only=True)
+        model = transformers.AutoModelForImageTextToText.from_pretrained(
+            path, dtype=torch_dtype, local_files_only=True
+        )
+    except (OSError, ValueError, KeyError) as exc:
+        reason = str(exc).split(". ")[0].strip().rstrip(".") or type(exc).__name__
+        raise ValueError(
+            f"--vlm-model {path} is not a model folder transformers can load ({reason}); "
+            "it needs what save_pretrained writes: config, weights and processor files"
+        ) from None
+    return processor, model
+
+
 class TransformersVLM(VLM):
     """Qwen2.5-VL through ``AutoModelForImageTextToText`` and ``AutoProcessor``.
 
@@ -60,15 +79,14 @@ class TransformersVLM(VLM):
         self.device = device or ("cuda" if torch.cuda.is_available() else "cpu")
         if dtype == "auto":
             torch_dtype = torch.bfloat16 if self.device.startswith("cuda") else torch.float32
-        else:
+        elif isinstance(getattr(torch, dtype, None), torch.dtype):
             torch_dtype = getattr(torch, dtype)
+        else:
+            raise ValueError(f"dtype {dtype!r} is not a torch dtype (float32, bfloat16, ...)")
         self.model_path = path
         self.max_new_tokens = max_new_tokens
-        self.processor = transformers.AutoProcessor.from_pretrained(path, local_files_only=True)
-        self.model = transformers.AutoModelForImageTextToText.from_pretrained(
-            path, dtype=torch_dtype, local_files_only=True
-        ).to(self.device)
-        self.model.eval()
+        self.processor, self.model = _load(transformers, path, torch_dtype)
+        self.model.to(self.device).eval()
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(model_path={str(self.model_path)!r}, device={self.device!r})"
