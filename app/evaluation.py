@@ -112,8 +112,8 @@ def _prepare(run: EvalRun, info: dict) -> list[dict]:
                              "that run, or choose another --out")
         run_file.write_text(json.dumps(info, indent=2) + "\n")
         return []
-    if run_file.exists():
-        before = json.loads(run_file.read_text())
+    before = read_run_file(run_file)
+    if before is not None:
         changed = [k for k in SAME_RUN_KEYS if k != "config" and before.get(k) != info.get(k)]
         earlier = _with_defaults(before.get("config"), to_dict(RunConfig()))
         changed += [f"config {k}" for k in _differences(earlier, info["config"])]
@@ -123,6 +123,21 @@ def _prepare(run: EvalRun, info: dict) -> list[dict]:
     else:
         run_file.write_text(json.dumps(info, indent=2) + "\n")
     return load_results(results, repair=True)
+
+
+def read_run_file(path: Path) -> dict | None:
+    """A run folder's run.json (None when there is none). One that is not a JSON object is
+    a ValueError naming it: a resume or a comparison cannot tell what was run without it."""
+    if not path.exists():
+        return None
+    try:
+        info = json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path} is not valid JSON ({exc}); it says what the run was, so "
+                         "restore it, or delete it to take this run as it is") from None
+    if not isinstance(info, dict):
+        raise ValueError(f"{path} is not a run description: expected a JSON object")
+    return info
 
 
 def _with_defaults(config, defaults: dict):

@@ -264,6 +264,25 @@ def test_a_run_from_before_a_setting_existed_resumes_unless_that_setting_changed
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("text, words", [
+    ("{\"agent\": ", "run.json is not valid JSON"),  # was json's bare "Expecting value"
+    ("[1]", "run.json is not a run description: expected a JSON object"),
+])
+def test_a_damaged_run_file_is_named_by_resume_and_compare(first_run, episodes_file, tmp_path,
+                                                           capsys, text, words):
+    out = tmp_path / "damaged"
+    shutil.copytree(first_run[0], out)
+    (out / "run.json").write_text(text)
+    resume = ["eval", "--episodes", str(episodes_file), "--agent", "frontier",
+              "--max-steps", MAX_STEPS, "--out", str(out), "--resume"]
+    for args in (resume, ["eval", "--compare", str(first_run[0]), str(out)]):
+        assert cli_main(args) == 2
+        err = capsys.readouterr().err
+        assert f"{out / 'run.json'}" in err and words in err and "Traceback" not in err
+    assert (out / "run.json").read_text() == text, "a refused resume rewrites nothing"
+
+
+@pytest.mark.slow
 def test_compare_prints_both_runs_and_writes_nothing(first_run, tmp_path, capsys):
     a = first_run[0]
     b = tmp_path / "b"
@@ -367,7 +386,7 @@ def test_damage_before_the_last_line_and_repeated_episodes_are_refused(tmp_path)
     path = tmp_path / "results.jsonl"
     line = json.dumps(result("s", "0", True)) + "\n"
     path.write_text(line + "{not json\n" + line.replace('"0"', '"1"'))
-    with pytest.raises(ValueError, match="line 2"):
+    with pytest.raises(ValueError, match="line 2 is not a result line .*delete that line"):
         load_results(path)
     path.write_text(line + line)
     with pytest.raises(ValueError, match="appears twice"):

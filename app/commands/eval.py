@@ -8,7 +8,6 @@ prints two finished runs side by side and writes nothing.
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 
@@ -93,7 +92,7 @@ def _cores() -> int:
 
 def compare(dir_a: str, dir_b: str) -> str:
     """The comparison text of two run folders (their results.jsonl and run.json)."""
-    from app.evaluation import RUN_FILE
+    from app.evaluation import RUN_FILE, read_run_file
     from effinav.eval.compare import compare_runs
     from effinav.eval.results import RESULTS_FILE, load_results
 
@@ -101,9 +100,7 @@ def compare(dir_a: str, dir_b: str) -> str:
         results = Path(folder) / RESULTS_FILE
         if not results.exists():
             raise FileNotFoundError(f"{folder} holds no {RESULTS_FILE}")
-        run_file = Path(folder) / RUN_FILE
-        run = json.loads(run_file.read_text()) if run_file.exists() else None
-        return load_results(results), run
+        return load_results(results), read_run_file(Path(folder) / RUN_FILE)
 
     lines_a, run_a = run_of(dir_a)
     lines_b, run_b = run_of(dir_b)
