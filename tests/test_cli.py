@@ -187,6 +187,8 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
     (["episodes", "make", "--generated", "1", "--out", "/proc/x.json.gz"],  # before the draw
      "--out /proc/x.json.gz: cannot write there"),
     (["run", "--seed", "-1"], "argument --seed: must be at least 0, got -1"),
+    (["run", "--record", "all", "--max-steps", "2"],  # eval's flag, once read as --recording
+     "unrecognized arguments: --record all"),
     (["run", "--set", "sim.turn_deg=15", "--max-steps", "2"],  # the agent would plan 30
      "'sim.turn_deg' = 15 does not match 'agent.turn_deg' = 30"),
     (["eval", "--episodes", "e.json.gz", "--out", "o", "--workers", "0"],

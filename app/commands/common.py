@@ -96,13 +96,16 @@ def make_folder(path: Path, flag: str) -> None:
 
 
 def add_parser(sub, name: str, help_text: str, example: str) -> argparse.ArgumentParser:
-    """A subcommand parser whose --help ends with a runnable example."""
+    """A subcommand parser whose --help ends with a runnable example. Flags must be written
+    whole: with abbreviations, ``effinav run --record all`` (eval's flag) was taken as
+    ``--recording all``, a Kinect clip, and refused with a message about a flag never typed."""
     return sub.add_parser(
         name,
         help=help_text,
         description=help_text,
         epilog=f"example:\n  {example}",
         formatter_class=argparse.RawDescriptionHelpFormatter,
+        allow_abbrev=False,
     )
 
 
