@@ -121,7 +121,9 @@ def outcome_view(prefix: str = "") -> rrb.TextDocumentView:
 
 def documents_tabs() -> rrb.Tabs:
     """The episode in words: what was asked, how it ended, why the agent acts as it does, and
-    the table of its exploration choices (``effinav inspect`` adds what each cost)."""
+    the table of its exploration choices. The table's origin takes in ``agent/choice/cost``
+    too, which the viewer joins on the step: each choice's row shows what it cost once the
+    episode has ended."""
     return rrb.Tabs(
         rrb.TextDocumentView(name="description", origin="/description"),
         outcome_view(),

@@ -19,6 +19,7 @@ import cv2
 import numpy as np
 import rerun as rr
 
+from app.choice_costs import choice_costs
 from effinav.grid import GridSpec
 from effinav.perception.candidate_views import DIRECTIONS
 from effinav.trace import Event, StepTrace
@@ -138,6 +139,10 @@ class EpisodeLogger:
         self._path_length = 0.0
         self._last_pose = None
         self._shown: set[str] = set()
+        self._step = 0
+        self._curves: dict[str, dict[int, float]] = {"path_length": {}, "distance_to_goal": {}}
+        self._choice_steps: list[int] = []
+        self._mode_changes: dict[int, str] = {}
 
     # -- static ---------------------------------------------------------------------------
     def log_static(self, description: str, observation: Observation, info: dict) -> None:
@@ -172,13 +177,17 @@ class EpisodeLogger:
         self, step: int, observation: Observation, action: Action | None,
         trace: StepTrace | None, metrics: dict[str, float] | None = None,
     ) -> float:
-        """Log one step; returns the milliseconds it took (for the step-time metric)."""
+        """Log one step; returns the milliseconds it took (for the step-time metric).
+        ``metrics`` are logged under ``metrics/``; a ``path_length`` there (the runner's,
+        along the true path where the env knows it) replaces the one summed here from the
+        observed poses, which drift with odometry."""
         t0 = time.perf_counter()
         if self._pending_static is not None:
             description, info = self._pending_static
             self._pending_static = None
             self.log_static(description, observation, info)
         rec = self.rec
+        self._step = step
         rec.set_time("step", sequence=step)
         rec.set_time("sim_time", duration=float(observation.timestamp))
         rec.log("camera/rgb", rr.EncodedImage(contents=encode_jpeg(observation.rgb),
@@ -206,6 +215,8 @@ class EpisodeLogger:
         for name, value in values.items():
             if value is not None and np.isfinite(value):
                 rec.log(f"metrics/{name}", rr.Scalars(float(value)))
+                if name in self._curves:
+                    self._curves[name][step] = float(value)
         elapsed = (time.perf_counter() - t0) * 1000.0
         return elapsed
 
@@ -215,6 +226,7 @@ class EpisodeLogger:
             rec.log("agent/mode", rr.StateChange(state=trace.mode))
             rec.log("log", rr.TextLog(f"mode -> {trace.mode}: {trace.reason}", level="INFO"))
             self._last_mode = trace.mode
+            self._mode_changes[self._step] = trace.mode
         if trace.reason != self._last_reason:  # the viewer shows the latest either way
             rec.log("agent/reason", rr.TextDocument(trace.reason or ""))
             self._last_reason = trace.reason
@@ -222,6 +234,7 @@ class EpisodeLogger:
             rec.log("agent/choice", rr.DynamicArchetype("Choice", components={
                 "choice": [trace.reason or ""], "fallback": [bool(trace.fallback)]}))
             rec.log("log", rr.TextLog(f"chose: {trace.reason}", level="INFO"))
+            self._choice_steps.append(self._step)
         candidates = trace.candidates
         self._log_or_clear("camera/candidates", None if candidates is None else
                            rr.SegmentationImage(candidate_classes(candidates, trace)))
@@ -332,6 +345,25 @@ class EpisodeLogger:
             self._log_events([Event("interrupted", "the episode was stopped (Ctrl-C)", "WARN")])
         level = "INFO" if outcome.get("success") else "WARN"
         self.rec.log("log", rr.TextLog(f"episode ended: {json.dumps(outcome)}", level=level))
+        self._log_choice_costs()
+
+    def _log_choice_costs(self) -> None:
+        """What each choice cost, at its own step on ``agent/choice/cost``, so the viewer's
+        choices table shows it beside the choice. Only now is it known: a choice's cost is
+        the moves made after it. Progress and excess are left out where no distance to the
+        goal was logged (a robot knows none, and its driven metres are odometry's)."""
+        if not self._choice_steps:
+            return
+        costs = choice_costs(self._choice_steps, self._curves["path_length"],
+                             self._curves["distance_to_goal"], self._mode_changes)
+        components = {"driven_m": [c["driven_m"] for c in costs]}
+        if all(c["excess_m"] is not None for c in costs):
+            components["progress_m"] = [c["progress_m"] for c in costs]
+            components["excess_m"] = [c["excess_m"] for c in costs]
+        self.rec.send_columns(
+            "agent/choice/cost",
+            indexes=[rr.TimeColumn("step", sequence=[c["step"] for c in costs])],
+            columns=rr.DynamicArchetype.columns("ChoiceCost", components=components))
 
     def close(self) -> None:
         """Flush every sink; a RuntimeError when that fails or takes over ``FLUSH_TIMEOUT_S``.

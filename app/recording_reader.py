@@ -22,6 +22,8 @@ from pathlib import Path
 import pyarrow as pa
 from rerun.chunk import Chunk, RrdReader
 
+from app.choice_costs import choice_costs
+
 ROW_ID = "rerun.controls.RowId"
 STEP = "step"
 STREAM_HEADER_BYTES = 12
@@ -239,39 +241,20 @@ def not_offered(recording: Recording) -> list[dict]:
 
 def choices(recording: Recording) -> list[dict]:
     """Every exploration target the agent chose (``agent/choice``), in step order, with what
-    the search moves up to the next choice did, counted from the recording's own curves as
-    effinav.eval.evidence counts them: ``driven_m`` from ``metrics/path_length`` (odometry),
-    ``progress_m`` from ``metrics/distance_to_goal`` (None once a step lacks it, as on a
-    robot), ``excess_m`` the one less the other. Moves made in the approach belong to no
-    choice. A recording from before choices were logged has none."""
+    the search moves up to the next choice did (``driven_m``, ``progress_m``, ``excess_m``),
+    counted by app.choice_costs from the recording's own ``metrics/path_length`` (the true
+    path in the simulator, odometry on a robot) and ``metrics/distance_to_goal`` curves.
+    They are recomputed rather than read from ``agent/choice/cost``, which a recording cut
+    short or made before it existed lacks. A recording from before choices were logged has
+    none."""
     found = [{"step": row.step, "choice": row.first("Choice:choice"),
-              "fallback": bool(row.first("Choice:fallback")), "driven_m": 0.0,
-              "progress_m": 0.0}
+              "fallback": bool(row.first("Choice:fallback"))}
              for row in recording.rows("agent/choice") if row.step is not None]
-    path = _scalars_by_step(recording, "metrics/path_length")
-    distance = _scalars_by_step(recording, "metrics/distance_to_goal")
-    modes = dict(mode_changes(recording))
-    steps = sorted(path)  # every logged step has a path length
-    made, mode = 0, None  # how many choices were made by the step at hand; its mode
-    for here, there in zip(steps, steps[1:], strict=False):  # the move from here to there
-        mode = modes.get(here, mode)
-        while made < len(found) and found[made]["step"] <= here:
-            made += 1
-        if made == 0 or mode == "approach":
-            continue
-        choice = found[made - 1]
-        choice["driven_m"] += path.get(there, 0.0) - path.get(here, 0.0)
-        known = here in distance and there in distance
-        if known and choice["progress_m"] is not None:
-            choice["progress_m"] += distance[here] - distance[there]
-        else:
-            choice["progress_m"] = None
-    for choice in found:
-        progress = choice["progress_m"]
-        choice["excess_m"] = None if progress is None else round(choice["driven_m"] - progress, 3)
-        choice["driven_m"] = round(choice["driven_m"], 3)
-        choice["progress_m"] = None if progress is None else round(progress, 3)
-    return found
+    costs = choice_costs([c["step"] for c in found],
+                         _scalars_by_step(recording, "metrics/path_length"),
+                         _scalars_by_step(recording, "metrics/distance_to_goal"),
+                         dict(mode_changes(recording)))
+    return [{**choice, **cost} for choice, cost in zip(found, costs, strict=True)]
 
 
 def by_excess(chosen: list[dict]) -> list[dict]:

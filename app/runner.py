@@ -185,7 +185,8 @@ def _run_subtask(env, agent, observation, total: _Totals, max_steps: int, first_
             if logger is not None:
                 logger.log_step(step, observation, action, trace,
                                 metrics={"agent_step_ms": agent_ms,
-                                         "distance_to_goal": env.distance_to_goal()})
+                                         "distance_to_goal": env.distance_to_goal(),
+                                         "path_length": total.path_length})
             if action == Action.STOP:
                 return "agent_stop", observation
             try:
@@ -202,7 +203,8 @@ def _run_subtask(env, agent, observation, total: _Totals, max_steps: int, first_
             on_step(step, observation, None, None)
         if logger is not None:
             logger.log_step(step, observation, None, None,
-                            metrics={"distance_to_goal": env.distance_to_goal()})
+                            metrics={"distance_to_goal": env.distance_to_goal(),
+                                     "path_length": total.path_length})
         return "max_steps", observation
     except KeyboardInterrupt:
         return "interrupted", observation

@@ -97,18 +97,20 @@ def trace_for(step: int, choice: int, left_out: bool = True) -> tuple[Action, St
 
 
 def scripted_recording(path: Path, choice: int = 1, stop_reason: str = "agent_stop",
-                       goal: str = "bed", left_out: bool = True, astray: bool = False) -> Path:
+                       goal: str = "bed", left_out: bool = True, astray: bool = False,
+                       robot: bool = False) -> Path:
     """Log the scripted episode to ``path``; ``choice`` is module a's pick at DECISION_STEP,
-    ``left_out=False`` keeps LEFT_OUT_STEP's region 1, and ``astray`` makes RETRY_STEP's pick
-    lead away from the goal (the run is otherwise the same). Each step drives 0.25 m."""
+    ``left_out=False`` keeps LEFT_OUT_STEP's region 1, ``astray`` makes RETRY_STEP's pick
+    lead away from the goal (the run is otherwise the same), and ``robot`` logs no distance
+    to the goal, as on a real robot. Each step drives 0.25 m."""
     stream = open_recording(f"scripted/choice{choice}/0", SinkOptions(out=path),
                             blueprint=episode_blueprint())
     logger = EpisodeLogger(stream)
     logger.log_static("# scripted episode", observation(0), {"goal": goal})
     for step in range(STEPS):
         action, trace = trace_for(step, choice, left_out)
-        logger.log_step(step, observation(step), action, trace,
-                        metrics={"distance_to_goal": distance_to_goal(step, astray)})
+        logger.log_step(step, observation(step), action, trace, metrics=None if robot else
+                        {"distance_to_goal": distance_to_goal(step, astray)})
     logger.log_outcome({"success": stop_reason == "agent_stop", "spl": 0.5, "steps": STEPS,
                         "path_length": 1.0, "stop_reason": stop_reason})
     logger.close()

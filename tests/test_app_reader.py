@@ -95,6 +95,45 @@ def test_choices_read_back_with_the_metres_driven_on_each(recorded):
          "driven_m": 0.25, "progress_m": 0.25, "excess_m": 0.0}]
 
 
+@pytest.mark.parametrize("kind", ["astray", "robot"])
+def test_the_costs_logged_for_the_viewer_are_those_inspect_reads_back(tmp_path, kind):
+    """The logger writes each choice's cost at the choice's step when the episode ends (for
+    the viewer's choices table); inspect recomputes it from the curves. The two agree, and a
+    robot's recording, with no distance to the goal, gets its driven metres only."""
+    recording = Recording(scripted_recording(tmp_path / f"{kind}.rrd",
+                                             astray=kind == "astray", robot=kind == "robot"))
+    fields = ["driven_m"] if kind == "robot" else ["driven_m", "progress_m", "excess_m"]
+    logged = [{"step": row.step, **{f: row.first(f"ChoiceCost:{f}") for f in fields}}
+              for row in recording.rows("agent/choice/cost")]
+    expected = [{"step": c["step"], **{f: c[f] for f in fields}} for c in choices(recording)]
+    assert logged == expected and len(logged) == 2
+    if kind == "astray":
+        assert logged[1]["excess_m"] == 0.5
+    else:
+        assert recording.rows("agent/choice/cost")[0].first("ChoiceCost:excess_m") is None
+        assert [c["excess_m"] for c in choices(recording)] == [None, None]
+
+
+def test_a_recording_cut_short_has_choices_but_no_logged_costs(tmp_path):
+    """Costs are logged only when the episode ends: a run killed before then has none there,
+    and inspect still counts them from the curves."""
+    from app.logger import EpisodeLogger
+    from app.sinks import SinkOptions, open_recording
+    from tests.app_fixtures import trace_for
+
+    path = tmp_path / "cut.rrd"
+    logger = EpisodeLogger(open_recording("scripted/cut/0", SinkOptions(out=path)))
+    for step in range(RETRY_STEP + 2):
+        action, trace = trace_for(step, 1)
+        logger.log_step(step, observation(step), action, trace,
+                        metrics={"distance_to_goal": 3.0 - 0.25 * step})
+    logger.close()
+    recording = Recording(path)
+    assert recording.rows("agent/choice/cost") == []
+    assert [(c["step"], c["driven_m"]) for c in choices(recording)] == [
+        (DECISION_STEP, 0.5), (RETRY_STEP, 0.25)]
+
+
 def test_inspect_json(recorded, capsys):
     assert main(["inspect", str(recorded), "--json"]) == 0
     report = json.loads(capsys.readouterr().out)

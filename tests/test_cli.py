@@ -176,7 +176,8 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
      "config key 'agent.turn_deg' must be in (0, 180], got 0.0"),
     (["episodes", "info", "/nonexistent.json.gz"], "error: no file at /nonexistent.json.gz"),
     (["episodes", "make", "--houses", "/nonexistent.jsonl.gz", "--assets",
-      str(shared_path("procthor", "asset-database.json")), "--out", "x.json.gz"], "error: no file at /nonexistent.jsonl.gz"),  # was "[Errno 2] No such..."
+      str(shared_path("procthor", "asset-database.json")), "--out", "x.json.gz"],
+     "error: no file at /nonexistent.jsonl.gz"),  # was "[Errno 2] No such file or ..."
     (["episodes", "make", "--generated", "1", "--min-path-ratio", "0.9", "--out", "x.json.gz"],
      "argument --min-path-ratio: must be at least 1, got 0.9"),
     (["episodes", "make", "--generated", "1", "--min-distance", "-1", "--out", "x.json.gz"],

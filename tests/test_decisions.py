@@ -18,6 +18,7 @@ from effinav.eval.evidence import EpisodeEvidence, EvidenceCollector
 from effinav.eval.report import render_report
 from effinav.eval.summary import summarize_run
 from effinav.perception.gt_detector import GroundTruthDetector
+from effinav.sim.config import SimConfig
 from effinav.trace import StepTrace
 from effinav.types import CameraIntrinsics, Observation, Pose
 from effinav.vlm.oracle import OracleVLM, house_room_lookup
@@ -135,10 +136,13 @@ def test_summary_and_report_name_the_costliest_choices():
     assert none["costliest_decisions"] == [] and "Costliest" not in render_report(none)
 
 
-def test_an_effinav_episodes_choices_are_the_steps_that_chose_and_cover_its_search(tmp_path):
-    """...and its recording lists the same choices with the same metres, for `inspect`."""
+@pytest.mark.parametrize("odometry_noise", [0.0, 0.02])
+def test_an_effinav_episodes_choices_are_the_steps_that_chose_and_cover_its_search(
+        tmp_path, odometry_noise):
+    """...and its recording lists the same choices with the same metres, for `inspect`, with
+    drifting odometry too: the recording's path length follows the true path, as the line's."""
     house, episode = generated_episode(3)
-    env = SimEnv(house)
+    env = SimEnv(house, SimConfig(odometry_noise_std=odometry_noise))
     agent = EffiNavAgent(OracleVLM(room_lookup=house_room_lookup(house)), GroundTruthDetector())
     traces = {}
     collector = EvidenceCollector(episode.object_category, distance_fn=env.distance_to_goal)
@@ -166,8 +170,8 @@ def test_an_effinav_episodes_choices_are_the_steps_that_chose_and_cover_its_sear
                                                                       abs=1e-2)
     assert sum(d["progress_m"] for d in ev.decisions) == pytest.approx(ev.search_progress,
                                                                         abs=1e-2)
-    # The recording alone gives the same list: odometry is exact here, and its distance curve
-    # is the env's distance the collector sampled.
+    # The recording alone gives the same list: its path and distance curves are the true
+    # path's and the env's distance, which the collector sampled.
     recorded = choices(Recording(tmp_path / "3.rrd"))
     assert [{k: c[k] for k in ("step", "choice", "fallback")} for c in recorded] == [
         {k: d[k] for k in ("step", "choice", "fallback")} for d in ev.decisions]
@@ -175,6 +179,10 @@ def test_an_effinav_episodes_choices_are_the_steps_that_chose_and_cover_its_sear
         assert c["driven_m"] == pytest.approx(d["driven_m"], abs=2e-3)
         assert c["progress_m"] == pytest.approx(d["progress_m"], abs=2e-3)
         assert c["excess_m"] == pytest.approx(c["driven_m"] - c["progress_m"], abs=2e-3)
+    # What the logger wrote for the viewer's choices table, at each choice's step, is the same.
+    logged = Recording(tmp_path / "3.rrd").rows("agent/choice/cost")
+    assert [(r.step, r.first("ChoiceCost:driven_m"), r.first("ChoiceCost:excess_m"))
+            for r in logged] == [(c["step"], c["driven_m"], c["excess_m"]) for c in recorded]
     # The approach's metres are in the path but in no choice.
     assert ev.approach_path_length > 0
     assert sum(c["driven_m"] for c in recorded) == pytest.approx(
