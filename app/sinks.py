@@ -31,7 +31,8 @@ RECORDINGS_DIR = Path(__file__).resolve().parents[1] / "recordings"
 def add_sink_args(parser: argparse.ArgumentParser, default_out: bool = True) -> None:
     parser.add_argument(
         "--out", metavar="FILE.rrd",
-        help="write the recording here (default: recordings/<run>-<scene>-<episode>.rrd)"
+        help="write the recording here (default: the checkout's "
+        "recordings/<run>-<scene>-<episode>.rrd)"
         if default_out else "write the recording to this file",
     )
     if default_out:

@@ -8,6 +8,8 @@ built-in agents never produce.
 from __future__ import annotations
 
 import json
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,7 +28,7 @@ ARCHETYPES = {
     "camera/rgb": "EncodedImage", "camera/depth": "EncodedDepthImage",
     "camera/candidates": "SegmentationImage", "camera/candidates/labels": "Points2D",
     "camera/candidates/not_offered": "Points2D", "agent/not_offered": "NotOffered",
-    "agent/choice": "Choice",
+    "agent/choice": "Choice", "agent/choice/cost": "ChoiceCost",
     "camera/detections": "Boxes2D", "camera/goal_mask": "SegmentationImage",
     "vlm/ego/image": "EncodedImage", "vlm/ego/prompt": "TextDocument",
     "vlm/ego/answer": "TextDocument", "vlm/check/image": "EncodedImage",
@@ -71,6 +73,42 @@ def test_a_real_run_writes_the_design_entities(frontier_run):
     assert expected <= set(frontier_run.entities())
     assert {"metrics/path_length", "metrics/distance_to_goal"} <= set(frontier_run.entities())
     assert frontier_run.has_blueprint
+
+
+def readme_entities() -> tuple[set[str], str]:
+    """The entity paths the README's table under "Entity paths:" names in its first column
+    (``vlm/ego/image|prompt|answer`` stands for three), and the whole table's text."""
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    table = readme.split("Entity paths:", 1)[1].split("\n\n", 2)[1]
+    names = set()
+    for row in table.splitlines()[2:]:
+        for name in re.findall(r"`([^`]+)`", row.split(" | ")[0]):
+            base, _, last = name.rpartition("/")
+            names |= {f"{base}/{part}" if base else part for part in last.split("|")}
+    return names, table
+
+
+def is_documented(entity: str, names: set[str], table: str) -> bool:
+    if entity in names or entity.startswith("__"):  # Rerun's own recording properties
+        return True
+    if entity.startswith("metrics/"):  # the metrics row names each one
+        row = next(r for r in table.splitlines() if r.startswith("| `metrics/...` |"))
+        return f"`{entity.removeprefix('metrics/')}`" in row
+    look_around = re.fullmatch(r"(vlm/\w+)/image_\d+", entity)  # one image per extra view
+    return bool(look_around) and "`vlm/ego/image_2`" in table
+
+
+@pytest.mark.slow
+def test_the_readme_table_names_every_entity_a_recording_holds(frontier_run, tmp_path):
+    """metrics/explored was documented while the logger wrote map/explored: a reader looking
+    for it found nothing. Every entity of a real run and of the scripted episode must be in
+    the table (metrics by name, look-around images by the first one)."""
+    names, table = readme_entities()
+    assert {"camera/rgb", "vlm/ego/answer", "agent/choice/cost"} <= names
+    scripted = Recording(scripted_recording(tmp_path / "scripted.rrd"))
+    entities = set(frontier_run.entities()) | set(scripted.entities())
+    assert {e for e in entities if not is_documented(e, names, table)} == set()
+    assert not is_documented("metrics/explored", names, table)
 
 
 @pytest.mark.slow
