@@ -91,9 +91,11 @@ def detector_kind(args: argparse.Namespace, has_ground_truth: bool) -> str:
 
 def check_vlm_args(args: argparse.Namespace, has_ground_truth: bool = True) -> None:
     """Before anything runs: a ValueError when ``--vlm`` names a backend this run never asks
-    (``--agent frontier --vlm openai`` measured the frontier agent and said nothing), or when
-    an ``--vlm openai`` server does not answer or refuses the key (otherwise every decision
-    of every episode would wait out its retries and fall back to the nearest frontier).
+    (``--agent frontier --vlm openai`` measured the frontier agent and said nothing), a
+    PromptError when a template the run renders is missing or needs a field it does not
+    give, or a ValueError when an ``--vlm openai`` server does not answer or refuses the
+    key (otherwise every decision of every episode would wait out its retries and fall back
+    to the nearest frontier).
     Without ``--vlm-model`` the model the server lists becomes ``args.vlm_model``."""
     if not _asks_vlm(args, has_ground_truth):
         if getattr(args, "vlm", None) is not None:
@@ -101,6 +103,7 @@ def check_vlm_args(args: argparse.Namespace, has_ground_truth: bool = True) -> N
                              "no VLM decisions and --detector does not ground with it; use "
                              "--agent effinav, or --detector vlm")
         return
+    _check_prompts(args, has_ground_truth)
     if _backend(args) != "openai":
         return  # building another backend to ask would load a local model twice
     from effinav.vlm.base import VLMError
@@ -112,6 +115,19 @@ def check_vlm_args(args: argparse.Namespace, has_ground_truth: bool = True) -> N
         raise ValueError(str(exc)) from None
     if getattr(args, "vlm_model", None) is None:
         args.vlm_model = vlm.model  # the served one: run.json says which model answered
+
+
+def _check_prompts(args: argparse.Namespace, has_ground_truth: bool) -> None:
+    """The templates this run will render, rendered once now (a PromptError naming the
+    template): an evaluation would otherwise turn every episode into an error line."""
+    if getattr(args, "agent", "frontier") == "effinav":
+        from effinav.agents.effinav_agent import check_prompts
+
+        check_prompts()
+    if detector_kind(args, has_ground_truth) == "vlm":
+        from effinav.perception.qwen_detector import check_detect_prompt
+
+        check_detect_prompt()
 
 
 def _asks_vlm(args: argparse.Namespace, has_ground_truth: bool) -> bool:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 
 from effinav.vlm.prompts import (
@@ -13,6 +15,7 @@ from effinav.vlm.prompts import (
     render,
     template_fields,
 )
+from tests.conftest import shared_path
 
 SHIPPED = {
     "ego_select": {"goal", "num_options"},
@@ -84,3 +87,56 @@ def test_prompts_dir_argument_and_environment_override(tmp_path, monkeypatch):
     assert load_prompt("ego_select") == "Find {goal} among {num_options}: {goal}!"
     with pytest.raises(PromptError, match="available: ego_select"):
         load_prompt("global_check")
+
+
+def shipped_copy(folder, **changed: str):
+    """The shipped templates copied into ``folder``, with ``changed`` ones rewritten (an
+    empty text deletes that template)."""
+    for name in available_prompts():
+        text = changed.get(name, load_prompt(name))
+        if text:
+            (folder / f"{name}.txt").write_text(text + "\n", encoding="utf-8")
+    return folder
+
+
+@pytest.mark.parametrize("changed, words", [
+    ({"ego_select_views": ""}, "no prompt template 'ego_select_views'"),
+    ({"summarise_yes_no": "Is {answer} a yes about the {colour} area?"},
+     "prompt template 'summarise_yes_no' needs field(s) colour"),
+    ({"ego_select": "Which of the {num_options} areas, {mood}?"},
+     "prompt template 'ego_select' needs field(s) mood"),
+])
+def test_a_broken_template_stops_the_agent_before_it_runs(tmp_path, monkeypatch, capsys,
+                                                          changed, words):
+    """Was found only at the first decision (after the spin), or in every episode of an
+    evaluation as an error line: now the agent, and `effinav eval` before any worker, refuse."""
+    from app.cli import main
+    from effinav.agents.effinav_agent import EffiNavAgent, check_prompts
+    from effinav.perception.gt_detector import GroundTruthDetector
+    from effinav.vlm.oracle import OracleVLM
+
+    check_prompts()  # the shipped templates pass
+    monkeypatch.setenv(PROMPTS_DIR_ENV, str(shipped_copy(tmp_path, **changed)))
+    with pytest.raises(PromptError, match=re.escape(words)):
+        check_prompts()
+    with pytest.raises(PromptError, match=re.escape(words)):
+        EffiNavAgent(OracleVLM(), GroundTruthDetector())
+    out = tmp_path / "run"
+    episodes = shared_path("habitat", "objectnav_hm3d_v2_val_mini", "val_mini.json.gz")
+    assert main(["eval", "--episodes", str(episodes), "--agent", "effinav",
+                 "--out", str(out)]) == 2
+    assert words in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_a_broken_detect_template_stops_the_vlm_detector_before_it_runs(tmp_path,
+                                                                        monkeypatch):
+    from effinav.perception.qwen_detector import VLMDetector
+    from effinav.vlm.replay import ReplayVLM
+
+    answers = tmp_path / "answers.jsonl"
+    answers.write_text('{"answer": "[]"}\n')
+    monkeypatch.setenv(PROMPTS_DIR_ENV, str(shipped_copy(
+        tmp_path, detect="Find the {goal} in {colour}.")))
+    with pytest.raises(PromptError, match="'detect' needs field.s. colour"):
+        VLMDetector(ReplayVLM(answers))

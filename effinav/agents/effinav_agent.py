@@ -42,7 +42,7 @@ from effinav.planning.astar import distance_map
 from effinav.trace import NotOffered, StepTrace
 from effinav.types import Action, Observation
 from effinav.vlm.true_frame_map import TrueFrameMap
-from effinav.vlm.vqa import ask_choice, ask_yes_no
+from effinav.vlm.vqa import TemplateProbe, ask_choice, ask_yes_no
 
 
 @dataclass
@@ -90,6 +90,30 @@ class EffiNavConfig:
     }
 
 
+def ask_ego(vlm, images: list[np.ndarray], goal: str, count: int, view_count: int,
+            max_attempts: int):
+    """Module a's question: which of the ``count`` numbered regions, over ``view_count``
+    views (one image each)?"""
+    return ask_choice(vlm, images, goal, count, max_attempts=max_attempts,
+                      prompt_name="ego_select" if view_count == 1 else "ego_select_views",
+                      num_views=len(images))
+
+
+def ask_check(vlm, check_image: np.ndarray, goal: str, max_attempts: int):
+    """Module b's question: is the coloured region on the top-down image a good way on?"""
+    return ask_yes_no(vlm, [check_image], goal, max_attempts=max_attempts)
+
+
+def check_prompts() -> None:
+    """Ask modules a (over one view and over four) and b of a probe that answers at once:
+    a PromptError, naming the template, if one they render is missing or needs a field they
+    do not give. Cheap (a few small files read), so it runs before every run."""
+    probe, image = TemplateProbe(), np.zeros((8, 8, 3), np.uint8)
+    for views in (1, 4):
+        ask_ego(probe, [image] * views, "object", 2, views, max_attempts=1)
+    ask_check(probe, image, "object", max_attempts=1)
+
+
 class EffiNavAgent(ExploringAgent):
     """ExploringAgent whose exploration target comes from the VLM decision loop."""
 
@@ -98,6 +122,7 @@ class EffiNavAgent(ExploringAgent):
     def __init__(self, vlm, detector, config: AgentConfig | None = None,
                  effinav: EffiNavConfig | None = None) -> None:
         super().__init__(detector, config)
+        check_prompts()
         self.vlm = vlm
         self.effinav = effinav or EffiNavConfig()
         self.vlm_calls = 0
@@ -168,10 +193,8 @@ class EffiNavAgent(ExploringAgent):
         while remaining:
             images = numbered_images(views, remaining)
             self._show_oracle(views, projected, layers, remaining)
-            ego = ask_choice(self.vlm, images, self.goal, len(remaining),
-                             max_attempts=cfg.max_attempts,
-                             prompt_name="ego_select" if len(views) == 1 else "ego_select_views",
-                             num_views=len(images))
+            ego = ask_ego(self.vlm, images, self.goal, len(remaining), len(views),
+                          cfg.max_attempts)
             self._record(trace, ego)
             if ego.parsed is None:
                 trace.event("vlm_error" if ego.error else "unparseable_answer",
@@ -185,8 +208,7 @@ class EffiNavAgent(ExploringAgent):
                 check_image = render_check_image(
                     layers, observation.pose, projected[chosen], self.frontier_points(),
                     size=cfg.check_image_size)
-                check = ask_yes_no(self.vlm, [check_image], self.goal,
-                                   max_attempts=cfg.max_attempts)
+                check = ask_check(self.vlm, check_image, self.goal, cfg.max_attempts)
                 check.candidate = chosen
                 self._record(trace, check)
                 if check.parsed is None:

@@ -134,6 +134,12 @@ def frame_box(
     return (x0, y0, x1, y1)
 
 
+def check_detect_prompt(prompt_name: str = "detect", prompts_dir: str | Path | None = None):
+    """Render the grounding template as ``detect`` does (a ``goal`` only): a PromptError
+    before any run when it is missing or needs another field, not at the first frame."""
+    render(prompt_name, prompts_dir, goal="object")
+
+
 class VLMDetector:
     """``detect(observation, goal) -> list[Detection]`` by asking a VLM to ground the goal.
 
@@ -171,6 +177,7 @@ class VLMDetector:
         self.min_pixels = min_pixels
         self.max_pixels = max_pixels
         self.prompt_name = prompt_name
+        check_detect_prompt(prompt_name, prompts_dir)
         self.last_exchange: VQAExchange | None = None
         """The question and raw answer of the latest :meth:`detect` call."""
 

@@ -31,6 +31,21 @@ def ask_text(vlm: VLM, images: list[np.ndarray], prompt: str, module: str) -> VQ
     return exchange
 
 
+class TemplateProbe(VLM):
+    """A VLM that answers "1" at once, for driving a decision's questions through every
+    template they render before any run: a missing template, or one that needs a field the
+    caller does not give, then fails at start-up rather than at the first decision (after
+    the initial spin, or in every episode of an evaluation)."""
+
+    name = "template probe"
+
+    def __init__(self) -> None:
+        super().__init__(None, max_retries=0)
+
+    def _answer(self, images: list[np.ndarray], prompt: str) -> str:
+        return "1"
+
+
 def ask_choice(
     vlm: VLM,
     images: list[np.ndarray],
