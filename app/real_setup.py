@@ -19,8 +19,6 @@ from effinav.settings import RunConfig
 from effinav.sim.categories import canonical_category
 from effinav.types import Pose
 
-REAL_ENVS = ("kinect-playback",)
-
 
 def real_goal(text: str | None) -> str:
     """The vocabulary name where ``text`` is one ("couch" -> "sofa"), else the text itself."""

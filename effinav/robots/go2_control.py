@@ -85,10 +85,6 @@ class Velocity:
     vy: float = 0.0
     vyaw: float = 0.0
 
-    @property
-    def is_zero(self) -> bool:
-        return self.vx == 0.0 and self.vy == 0.0 and self.vyaw == 0.0
-
 
 STOP = Velocity()
 
