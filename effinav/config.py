@@ -180,6 +180,16 @@ def apply_override(config: Any, assignment: str) -> None:
     apply_mapping(config, nested)
 
 
+def _yaml_problem(exc: Exception) -> str:
+    """PyYAML's error in one line, at the file's own line and column: its message runs over
+    several lines, quotes the text as ``<unicode string>`` and counts from 0."""
+    mark = getattr(exc, "problem_mark", None)
+    problem = getattr(exc, "problem", None)
+    if mark is None or problem is None:
+        return " ".join(str(exc).split())
+    return f"{problem} (line {mark.line + 1}, column {mark.column + 1})"
+
+
 def resolve(config: Any, path: str | Path | None = None, overrides: list[str] = ()) -> Any:
     """Defaults <- YAML file <- overrides, in that order, then :func:`check_settings`;
     returns the same object."""
@@ -190,7 +200,8 @@ def resolve(config: Any, path: str | Path | None = None, overrides: list[str] = 
         try:
             data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
         except (yaml.YAMLError, UnicodeDecodeError) as exc:
-            raise ConfigError(f"config file {path} is not valid YAML: {exc}") from None
+            raise ConfigError(f"config file {path} is not valid YAML: {_yaml_problem(exc)}"
+                              ) from None
         if not isinstance(data, dict):
             raise ConfigError(f"config file {path} must be a mapping of sections (sim:, "
                               f"agent:, ...), got {type(data).__name__}")

@@ -232,6 +232,19 @@ def test_bad_input_is_one_clear_line(args, words, tmp_path):
     assert "Traceback" not in result.stderr
 
 
+def test_a_malformed_episode_file_is_one_line_naming_it(tmp_path):
+    path = tmp_path / "e.json"
+    path.write_text(json.dumps({"episodes": [{"episode_id": "4", "scene_id": "a",
+                                              "object_category": "bed", "info": 5}]}))
+    for args in (["episodes", "info", str(path)],
+                 ["eval", "--episodes", str(path), "--out", str(tmp_path / "run")]):
+        result = effinav(*args)
+        assert result.returncode == 2, result.stdout + result.stderr
+        assert f"{path}: episode '4': a field has the wrong kind of value" in result.stderr
+        assert "Traceback" not in result.stderr
+    assert not (tmp_path / "run").exists()
+
+
 def test_episodes_make_writes_no_empty_file(tmp_path):
     out = tmp_path / "none.json.gz"
     result = effinav("episodes", "make", "--generated", "1", "--min-distance", "29",

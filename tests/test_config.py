@@ -123,6 +123,9 @@ def test_effinav_config_lists_each_settings_bounds():
     (b"just a sentence\n", "config file {path} must be a mapping of sections"),
     (b"sim: 3\n", "config section 'sim' must be a mapping of keys to values, got int 3"),
     (b"\xff\xfe\x00binary", "config file {path} is not valid YAML"),
+    (b"agent:\n  turn_deg: 30\n   bad: 1\n",  # PyYAML's own text ran over four lines
+     "config file {path} is not valid YAML: mapping values are not allowed here (line 3, "
+     "column 7)"),
 ])
 def test_a_config_file_of_the_wrong_shape_is_named(tmp_path, content, message):
     path = tmp_path / "c.yaml"

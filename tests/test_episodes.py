@@ -319,6 +319,47 @@ def test_missing_field_is_named(tmp_path):
         read_episodes(tmp_path / "e.json")
 
 
+def _entry(**changed) -> dict:
+    """One well-formed episode entry (its goal inline), with ``changed`` fields replaced."""
+    entry = {"episode_id": "5", "scene_id": "generated/1", "object_category": "bed",
+             "info": {"geodesic_distance": 1.0}, "start_position": [0.0, 0.0, 0.0],
+             "start_rotation": [0, 0, 0, 1],
+             "goals": [{"object_id": 3, "object_category": "bed", "position": [1.0, 0.0, 2.0],
+                        "view_points": []}]}
+    entry.update(changed)
+    return entry
+
+
+@pytest.mark.parametrize("doc, words", [
+    ({"episodes": [_entry(), 7]}, "episode 2 of the file is int 7, not a JSON object"),
+    ({"episodes": [{k: v for k, v in _entry().items() if k != "episode_id"}]},
+     "episode 1 of the file: field 'episode_id' is missing"),
+    ({"episodes": [_entry(info={"geodesic_distance": "far"})]},
+     "episode '5': a field has the wrong kind of value (could not convert string to float"),
+    ({"episodes": [_entry(info=5)]}, "episode '5': a field has the wrong kind of value"),
+    ({"episodes": [_entry(goals=[{"object_category": "bed", "position": [1, 0, 2]}])]},
+     "episode '5': field 'object_id' is missing"),
+    ({"episodes": [_entry(goals=[])], "goals_by_category": {"1_bed": 3}},
+     "goals_by_category['1_bed']: a field has the wrong kind of value"),
+    ({"episodes": [_entry(start_position=[0.0])]}, "episode '5': bad start_position"),
+])
+def test_a_malformed_entry_names_the_file_the_episode_and_the_field(tmp_path, doc, words):
+    """Each was a KeyError, TypeError or AttributeError from deep inside the reader (a
+    traceback from `effinav episodes info`), naming neither the file nor the episode."""
+    path = tmp_path / "e.json"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(ValueError) as err:
+        read_episodes(path)
+    assert str(err.value).startswith(f"{path}: {words}"), str(err.value)
+
+
+def test_the_well_formed_entry_of_those_reads(tmp_path):
+    path = tmp_path / "e.json"
+    path.write_text(json.dumps({"episodes": [_entry()]}))
+    (episode,) = read_episodes(path)
+    assert episode.episode_id == "5" and episode.goals[0].object_id == 3
+
+
 # --- the episode maker ----------------------------------------------------------------------
 
 def test_made_episodes_are_valid(made):

@@ -388,6 +388,9 @@ def test_damage_before_the_last_line_and_repeated_episodes_are_refused(tmp_path)
     path.write_text(line + "{not json\n" + line.replace('"0"', '"1"'))
     with pytest.raises(ValueError, match="line 2 is not a result line .*delete that line"):
         load_results(path)
+    path.write_text(line + '{"episode_id": "1"}\n' + line.replace('"0"', '"2"'))
+    with pytest.raises(ValueError, match=r"line 2 is not a result line \(no 'scene_id'\)"):
+        load_results(path)
     path.write_text(line + line)
     with pytest.raises(ValueError, match="appears twice"):
         load_results(path)

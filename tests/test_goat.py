@@ -5,6 +5,7 @@ from __future__ import annotations
 import gzip
 import json
 import math
+import re
 
 import pytest
 
@@ -123,6 +124,21 @@ def test_bad_files_name_the_episode_and_field():
     del doc["episodes"][0]["start_rotation"]
     with pytest.raises(ValueError, match="'start_rotation' is missing"):
         episodes_from_goat(doc)
+
+
+def test_a_malformed_goat_file_names_the_file_and_the_episode(tmp_path):
+    doc = small_goat([["picture", "object"]])
+    doc["goals"]["abc.basis.glb_picture"][0]["position"] = "here"
+    doc["episodes"].append("a string")
+    path = tmp_path / "goat.json"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(ValueError, match=re.escape(f"{path}: GOAT episode '7': ")):
+        read_episodes(path)  # was a bare ValueError from deep in the coordinate conversion
+    doc["goals"]["abc.basis.glb_picture"][0]["position"] = [1, 2, 3]
+    path.write_text(json.dumps(doc))
+    with pytest.raises(ValueError, match=re.escape(
+            f"{path}: GOAT episode 2 of the file is str 'a string', not a JSON object")):
+        read_episodes(path)
 
 
 def test_objectnav_files_are_not_mistaken_for_goat(shared_data):

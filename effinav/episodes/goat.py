@@ -25,6 +25,7 @@ import math
 import re
 from pathlib import PurePosixPath
 
+from effinav.episodes.errors import EpisodeError, entry_label, must_be_object, naming
 from effinav.episodes.habitat_frame import (
     position_from_habitat,
     view_points_from_habitat,
@@ -43,7 +44,7 @@ def is_goat_document(document: dict) -> bool:
     ``goals_by_category``) and episodes with ``tasks``."""
     episodes = document.get("episodes") or []
     return (isinstance(document.get("goals"), dict) and "goals_by_category" not in document
-            and any("tasks" in e for e in episodes))
+            and any(isinstance(e, dict) and "tasks" in e for e in episodes))
 
 
 def goat_category(name: str) -> str:
@@ -61,22 +62,25 @@ def episodes_from_goat(document: dict) -> list[ObjectNavEpisode]:
     asked for has no entry in ``goals``.
     """
     episodes = []
-    for raw in document["episodes"]:
-        episode = _episode_from_goat(raw, document["goals"])
+    for number, raw in enumerate(document["episodes"], 1):
+        label = entry_label(raw, number, kind="GOAT episode")
+        must_be_object(raw, label)
+        with naming(label):
+            episode = _episode_from_goat(raw, document["goals"])
         if episode is not None:
             episodes.append(episode)
     return episodes
 
 
 def _episode_from_goat(raw: dict, goals: dict) -> ObjectNavEpisode | None:
-    episode_id = str(raw.get("episode_id", "?"))
+    episode_id = str(raw["episode_id"])  # results are keyed by it: it cannot be made up
     for name in ("scene_id", "tasks", "start_position", "start_rotation"):
         if name not in raw:
-            raise ValueError(f"GOAT episode {episode_id!r}: field {name!r} is missing")
+            raise EpisodeError(f"GOAT episode {episode_id!r}: field {name!r} is missing")
     indices, names = [], []
     for index, task in enumerate(raw["tasks"]):
         if not isinstance(task, (list, tuple)) or len(task) < 2:
-            raise ValueError(
+            raise EpisodeError(
                 f"GOAT episode {episode_id!r}: tasks[{index}] is {task!r}, expected "
                 "[category, goal_type, ...]"
             )
@@ -91,13 +95,13 @@ def _episode_from_goat(raw: dict, goals: dict) -> ObjectNavEpisode | None:
         # Habitat's goals_key, spelled out: habitat_files imports this module.
         key = f"{PurePosixPath(scene_id).name}_{name}"
         if key not in goals:
-            raise ValueError(f"GOAT episode {episode_id!r}: goals has no key {key!r}")
+            raise EpisodeError(f"GOAT episode {episode_id!r}: goals has no key {key!r}")
         instances += [_goal_from_goat(g, goat_category(name), episode_id) for g in goals[key]]
     try:
         x, y, height = position_from_habitat(raw["start_position"])
         yaw = yaw_from_habitat(raw["start_rotation"])
     except (TypeError, ValueError) as exc:
-        raise ValueError(
+        raise EpisodeError(
             f"GOAT episode {episode_id!r}: bad start_position/start_rotation: {exc}"
         ) from exc
     categories = [goat_category(n) for n in names]
@@ -120,7 +124,7 @@ def _goal_from_goat(raw: dict, category: str, episode_id: str) -> GoalInstance:
     name = str(raw.get("object_id", ""))
     number = re.search(r"(\d+)$", name)
     if number is None:
-        raise ValueError(
+        raise EpisodeError(
             f"GOAT episode {episode_id!r}: goal object_id {name!r} does not end in a number"
         )
     view_points = view_points_from_habitat(raw)

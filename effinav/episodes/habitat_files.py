@@ -19,6 +19,7 @@ import statistics
 from collections import Counter
 from pathlib import Path, PurePosixPath
 
+from effinav.episodes.errors import EpisodeError, entry_label, in_file, must_be_object, naming
 from effinav.episodes.goat import episodes_from_goat, is_goat_document
 from effinav.episodes.habitat_frame import (
     position_from_habitat,
@@ -59,31 +60,44 @@ def read_episodes(path) -> list[ObjectNavEpisode]:
     path = Path(path)
     if path.is_dir():
         folder = path / "content" if (path / "content").is_dir() else path
-        documents, known = [_load(p) for p in _episode_files(folder)], {}
+        documents = {p: _load(p) for p in _episode_files(folder)}
+        known = {}
         if not documents:
             raise ValueError(f"{path}: no episode files (.json or .json.gz) in this folder")
     else:
         top = _load(path)
-        documents = [top]
+        documents = {path: top}
         content = path.parent / "content"
         if not top.get("episodes") and content.is_dir():
-            documents = [_load(p) for p in _episode_files(content)]
+            documents = {p: _load(p) for p in _episode_files(content)}
         elif "episodes" not in top:
             raise ValueError(f"{path} is not an episode file: it has no 'episodes' list, and "
                              "no content/ folder of episode files lies beside it")
         known = top.get("category_to_task_category_id") or {}
     episodes = []
-    for doc in documents:
-        if is_goat_document(doc):
-            episodes += episodes_from_goat(doc)
-            continue
-        categories = doc.get("category_to_task_category_id") or known
-        goals_by_key = {
-            key: [_goal_from_habitat(g) for g in goals]
-            for key, goals in (doc.get("goals_by_category") or {}).items()
-        }
-        episodes += [_episode_from_habitat(e, goals_by_key, categories)
-                     for e in doc.get("episodes", [])]
+    for source, doc in documents.items():
+        with in_file(source):
+            episodes += _episodes_of(doc, known)
+    return episodes
+
+
+def _episodes_of(doc: dict, known: dict) -> list[ObjectNavEpisode]:
+    """The episodes of one document; ``known`` are the top file's categories, for a split's
+    content files that carry none."""
+    if is_goat_document(doc):
+        return episodes_from_goat(doc)
+    categories = doc.get("category_to_task_category_id") or known
+    with naming("goals_by_category"):
+        goals_by_key = {}
+        for key, goals in (doc.get("goals_by_category") or {}).items():
+            with naming(f"goals_by_category[{key!r}]"):
+                goals_by_key[key] = [_goal_from_habitat(g) for g in goals]
+    episodes = []
+    for number, raw in enumerate(doc.get("episodes", []), 1):
+        label = entry_label(raw, number)
+        must_be_object(raw, label)
+        with naming(label):
+            episodes.append(_episode_from_habitat(raw, goals_by_key, categories))
     return episodes
 
 
@@ -222,22 +236,22 @@ def _load(path: Path) -> dict:
 
 def _field(raw: dict, name: str, episode_id: str):
     if name not in raw:
-        raise ValueError(f"episode {episode_id!r}: field {name!r} is missing")
+        raise EpisodeError(f"episode {episode_id!r}: field {name!r} is missing")
     return raw[name]
 
 
 def _episode_from_habitat(raw: dict, goals_by_key: dict, categories: dict) -> ObjectNavEpisode:
-    episode_id = str(raw.get("episode_id", "?"))
+    episode_id = str(raw["episode_id"])  # results are keyed by it: it cannot be made up
     scene_id = _field(raw, "scene_id", episode_id)
     category = _field(raw, "object_category", episode_id)
     info = dict(raw.get("info") or {})
     if "geodesic_distance" not in info:
-        raise ValueError(f"episode {episode_id!r}: field 'info.geodesic_distance' is missing")
+        raise EpisodeError(f"episode {episode_id!r}: field 'info.geodesic_distance' is missing")
     geodesic = float(info.pop("geodesic_distance"))
     goal_categories = list(info.pop("goal_categories", None) or [category])
     for c in goal_categories:
         if categories and c not in categories:
-            raise ValueError(
+            raise EpisodeError(
                 f"episode {episode_id!r}: object_category {c!r} is not one of the file's "
                 f"categories {sorted(categories)}"
             )
@@ -248,7 +262,7 @@ def _episode_from_habitat(raw: dict, goals_by_key: dict, categories: dict) -> Ob
         for c in goal_categories:
             key = goals_key(scene_id, c)
             if key not in goals_by_key:
-                raise ValueError(
+                raise EpisodeError(
                     f"episode {episode_id!r}: field 'goals' is empty and goals_by_category has "
                     f"no key {key!r}"
                 )
@@ -257,7 +271,7 @@ def _episode_from_habitat(raw: dict, goals_by_key: dict, categories: dict) -> Ob
         x, y, height = position_from_habitat(_field(raw, "start_position", episode_id))
         yaw = yaw_from_habitat(_field(raw, "start_rotation", episode_id))
     except (TypeError, ValueError) as exc:
-        raise ValueError(
+        raise EpisodeError(
             f"episode {episode_id!r}: bad start_position/start_rotation: {exc}"
         ) from exc
     return ObjectNavEpisode(

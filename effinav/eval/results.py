@@ -53,7 +53,8 @@ def _parse(raw: bytes, path: Path, number: int) -> dict:
         line = json.loads(raw)
         result_key(line)
     except (ValueError, KeyError, TypeError) as exc:
-        raise ValueError(f"{path}: line {number} is not a result line ({exc}); a write cut "
+        why = f"no {exc.args[0]!r}" if isinstance(exc, KeyError) else str(exc)
+        raise ValueError(f"{path}: line {number} is not a result line ({why}); a write cut "
                          "short leaves only text after the last newline, so this is other "
                          "damage: delete that line to run its episode again") from None
     return line
