@@ -97,12 +97,21 @@ def check_vlm_args(args: argparse.Namespace, has_ground_truth: bool = True) -> N
     key (otherwise every decision of every episode would wait out its retries and fall back
     to the nearest frontier).
     Without ``--vlm-model`` the model the server lists becomes ``args.vlm_model``."""
+    from effinav.vlm.factory import check_options
+
     if not _asks_vlm(args, has_ground_truth):
+        given = [f"--vlm-{name}" for name in ("url", "model", "timeout")
+                 if getattr(args, f"vlm_{name}", None) is not None]
         if getattr(args, "vlm", None) is not None:
-            raise ValueError(f"--vlm {args.vlm} is never asked: the {args.agent} agent makes "
-                             "no VLM decisions and --detector does not ground with it; use "
-                             "--agent effinav, or --detector vlm")
+            given.insert(0, f"--vlm {args.vlm}")
+        if given:
+            raise ValueError(f"{' and '.join(given)} {'is' if len(given) == 1 else 'are'} "
+                             f"never asked: the {args.agent} agent makes no VLM decisions "
+                             "and --detector does not ground with it; use --agent effinav, "
+                             "or --detector vlm")
         return
+    check_options(vlm_spec(args), getattr(args, "vlm_url", None),
+                  getattr(args, "vlm_model", None), getattr(args, "vlm_timeout", None))
     _check_prompts(args, has_ground_truth)
     if _backend(args) != "openai":
         return  # building another backend to ask would load a local model twice

@@ -217,6 +217,18 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
      "--house-index picks a house of --houses: it needs --env procthor"),
     (["run", "--vlm", "openai", "--max-steps", "2"],  # the frontier agent asks no VLM
      "--vlm openai is never asked: the frontier agent makes no vlm decisions"),
+    (["run", "--agent", "effinav", "--vlm-url", "http://127.0.0.1:1/v1", "--max-steps", "2"],
+     "--vlm-url: --vlm oracle does not read it; it is for --vlm openai"),  # ran the oracle
+    (["run", "--agent", "effinav", "--vlm", "oracle", "--vlm-model", "qwen", "--max-steps", "2"],
+     "--vlm-model: --vlm oracle does not read it; it is for --vlm openai or --vlm transformers"),
+    (["run", "--vlm-timeout", "5", "--max-steps", "2"],  # the frontier agent asks no VLM
+     "--vlm-timeout is never asked: the frontier agent makes no vlm decisions"),
+    (["eval", "--episodes", str(shared_path("habitat", "objectnav_hm3d_v2_val_mini",
+                                            "val_mini.json.gz")),
+      "--agent", "effinav", "--vlm", "replay:a.jsonl", "--vlm-timeout", "5", "--out", "o"],
+     "--vlm-timeout: --vlm replay does not read it"),  # in eval's main process
+    (["run", "--agent", "effinav", "--vlm", "openai", "--vlm-url", "http://[::1",
+      "--max-steps", "2"], "--vlm-url 'http://[::1' is not an address (invalid ipv6 url)"),
     (["run", "--agent", "effinav", "--vlm", "openai", "--vlm-url", "http://127.0.0.1:1/v1",
       "--max-steps", "2"], "no openai-compatible vlm server answers at http://127.0.0.1:1/v1"),
     (["eval", "--episodes", str(shared_path("habitat", "objectnav_hm3d_v2_val_mini",

@@ -16,7 +16,7 @@ from effinav.vlm import (
     make_vlm,
     register_backend,
 )
-from effinav.vlm.factory import _BACKENDS
+from effinav.vlm.factory import _BACKENDS, check_options
 
 IMAGE = np.full((8, 8, 3), 200, dtype=np.uint8)
 
@@ -120,6 +120,28 @@ def test_factory_names_and_registry(monkeypatch):
     assert make_vlm("scripted:hello").ask([], "q").text == "hello"
     with pytest.raises(ValueError, match="already registered"):
         register_backend("scripted", lambda arg, **kw: None)
+
+
+def test_options_a_backend_does_not_read_are_refused(monkeypatch):
+    """``--vlm oracle --vlm-model qwen`` ran the stand-in while naming a model."""
+    with pytest.raises(ValueError, match="--vlm-model: --vlm oracle does not read it; it is "
+                                         "for --vlm openai or --vlm transformers"):
+        make_vlm("oracle", model="qwen")
+    with pytest.raises(ValueError, match="--vlm-url and --vlm-timeout: --vlm replay does not "
+                                         "read them; they are for --vlm openai$"):
+        make_vlm("replay:x.jsonl", url="http://h/v1", timeout=3)
+    with pytest.raises(ValueError, match="--vlm-url: --vlm transformers does not read it"):
+        check_options("transformers", url="http://h/v1", model="folder")
+    check_options("transformers", model="folder", timeout=3)  # both read
+    check_options("nope", url="http://h/v1")  # make_vlm names an unknown backend
+    monkeypatch.setattr("effinav.vlm.factory._BACKENDS", dict(_BACKENDS))
+    register_backend("scripted", lambda arg, **kw: ScriptedVLM([arg]))  # reads all by default
+    check_options("scripted", url="http://h/v1", model="m", timeout=1)
+    register_backend("picky", lambda arg, **kw: ScriptedVLM([arg]), reads=("timeout",))
+    with pytest.raises(ValueError, match="--vlm-model: --vlm picky does not read it; it is "
+                                         "for --vlm openai or --vlm scripted or --vlm "
+                                         "transformers"):
+        make_vlm("picky:x", model="m")
 
 
 def test_factory_builds_the_openai_client():

@@ -9,6 +9,7 @@ is the text after the colon (or None) and returns a :class:`VLM`.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 from effinav.vlm.base import VLM
@@ -17,7 +18,17 @@ from effinav.vlm.replay import ReplayVLM
 from effinav.vlm.transformers_backend import TransformersVLM
 
 Builder = Callable[..., VLM]
-_BACKENDS: dict[str, Builder] = {}
+OPTIONS = ("url", "model", "timeout")
+
+
+@dataclass(frozen=True)
+class Backend:
+    builder: Builder
+    reads: frozenset[str]
+    """Which of :data:`OPTIONS` the builder uses."""
+
+
+_BACKENDS: dict[str, Backend] = {}
 
 
 def backend_name(spec: str) -> str:
@@ -26,12 +37,35 @@ def backend_name(spec: str) -> str:
     return spec.partition(":")[0].strip().lower()
 
 
-def register_backend(name: str, builder: Builder, replace: bool = False) -> None:
-    """Make ``--vlm name`` build a VLM with ``builder``; a second registration needs replace."""
+def register_backend(name: str, builder: Builder, replace: bool = False,
+                     reads: tuple[str, ...] = OPTIONS) -> None:
+    """Make ``--vlm name`` build a VLM with ``builder``; a second registration needs replace.
+    ``reads`` names the options of :data:`OPTIONS` the builder uses; the others are refused
+    when given (see :func:`check_options`)."""
     key = name.lower()
     if key in _BACKENDS and not replace:
         raise ValueError(f"a VLM backend named {name!r} is already registered")
-    _BACKENDS[key] = builder
+    _BACKENDS[key] = Backend(builder, frozenset(reads))
+
+
+def check_options(spec: str, url: str | None = None, model: str | None = None,
+                  timeout: float | None = None) -> None:
+    """A ValueError naming each ``--vlm-url/--vlm-model/--vlm-timeout`` given to a backend
+    that never reads it: ``--vlm oracle --vlm-model qwen`` ran the stand-in, and the model
+    named in the command line, and in run.json, was never asked. An unknown backend passes
+    (:func:`make_vlm` names it)."""
+    backend = _BACKENDS.get(backend_name(spec))
+    if backend is None:
+        return
+    given = {"url": url, "model": model, "timeout": timeout}
+    unread = [name for name in OPTIONS if given[name] is not None and name not in backend.reads]
+    if unread:
+        flags = " and ".join(f"--vlm-{name}" for name in unread)
+        readers = " or ".join(f"--vlm {n}" for n, b in sorted(_BACKENDS.items())
+                              if set(unread) <= b.reads)
+        raise ValueError(f"{flags}: --vlm {backend_name(spec)} does not read "
+                         f"{'it' if len(unread) == 1 else 'them'}; "
+                         f"{'it is' if len(unread) == 1 else 'they are'} for {readers}")
 
 
 def available_backends() -> list[str]:
@@ -53,13 +87,14 @@ def make_vlm(
     ``model``); ``timeout`` None keeps the backend's default; ``kw`` goes to the builder.
     """
     name, _, arg = spec.partition(":")
-    builder = _BACKENDS.get(backend_name(spec))
-    if builder is None:
+    backend = _BACKENDS.get(backend_name(spec))
+    if backend is None:
         raise ValueError(
             f"unknown VLM backend {name!r} in --vlm {spec!r}; available: "
             f"{', '.join(available_backends())}"
         )
-    return builder(arg or None, url=url, model=model, timeout=timeout, **kw)
+    check_options(spec, url, model, timeout)
+    return backend.builder(arg or None, url=url, model=model, timeout=timeout, **kw)
 
 
 def _model_from(arg: str | None, model: str | None, backend: str) -> str | None:
@@ -107,6 +142,6 @@ def _build_oracle(arg, url, model, timeout, **kw) -> VLM:
 
 
 register_backend("openai", _build_openai)
-register_backend("transformers", _build_transformers)
-register_backend("replay", _build_replay)
-register_backend("oracle", _build_oracle)
+register_backend("transformers", _build_transformers, reads=("model", "timeout"))
+register_backend("replay", _build_replay, reads=())
+register_backend("oracle", _build_oracle, reads=())

@@ -58,7 +58,10 @@ class OpenAICompatibleVLM(VLM):
         super().__init__(timeout_s, max_retries, backoff_s)
         if image_format not in ("png", "jpeg"):
             raise ValueError(f"image_format must be 'png' or 'jpeg', got {image_format!r}")
-        parts = urlsplit(url)
+        try:
+            parts = urlsplit(url)
+        except ValueError as exc:  # "Invalid IPv6 URL", which names no flag
+            raise ValueError(f"--vlm-url {url!r} is not an address ({exc})") from None
         if parts.scheme not in ("http", "https") or not parts.netloc:
             raise ValueError(f"--vlm-url must be an http:// or https:// address such as "
                              f"{DEFAULT_URL}, got {url!r}")
