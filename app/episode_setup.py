@@ -14,7 +14,13 @@ import argparse
 from dataclasses import dataclass
 from pathlib import Path
 
-from app.commands.common import given_goal, int_at_least
+from app.commands.common import (
+    DEFAULT_CAMERA_HEIGHT,
+    given_goal,
+    int_at_least,
+    int_from_to,
+    positive_float,
+)
 from effinav.envs.base import Env
 from effinav.envs.sim_env import SimEnv
 from effinav.episodes.maker import make_episodes
@@ -44,7 +50,7 @@ def add_episode_args(parser: argparse.ArgumentParser) -> None:
                             "e.g. bed,toilet,bed (the generated house holds every one)")
     group.add_argument("--seed", type=int_at_least(0), default=0,
                        help="seed of the generated house and of the episode (default 0)")
-    group.add_argument("--rooms", type=int, default=None,
+    group.add_argument("--rooms", type=int_from_to(1, 10), default=None,
                        help="number of rooms of the generated house (1-10, default: by seed)")
     group.add_argument("--houses", metavar="FILE", help="ProcTHOR houses .jsonl.gz")
     group.add_argument("--assets", metavar="FILE", help="ProcTHOR asset-database.json")
@@ -54,9 +60,10 @@ def add_episode_args(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--episode-id", help="which episode of --episodes to run")
     group.add_argument("--recording", metavar="FILE.mkv",
                        help="Azure Kinect recording for --env kinect-playback")
-    group.add_argument("--camera-height", type=float, default=0.88,
+    group.add_argument("--camera-height", type=positive_float, default=None,
                        help="camera height above the floor in metres, for real frames "
-                            "(default 0.88)")
+                            f"(default {DEFAULT_CAMERA_HEIGHT}; the simulator's is "
+                            "sim.camera_height)")
     group.add_argument("--scenes-dir", metavar="DIR",
                        help="--env habitat: the scene dataset root (habitat-lab's "
                             "data/scene_datasets, holding e.g. hm3d_v0.2/)")
@@ -179,6 +186,12 @@ def chosen_env(args: argparse.Namespace) -> str:
     if getattr(args, "house_index", None) is not None and env != "procthor":
         raise ValueError("--house-index picks a house of --houses: it needs --env procthor "
                          "(a stored episode names its own house)")
+    if getattr(args, "rooms", None) is not None and (env != "sim" or episodes):
+        raise ValueError("--rooms sizes the generated house of --env sim; this run's house "
+                         "is given, not generated")
+    if getattr(args, "camera_height", None) is not None and env != "kinect-playback":
+        raise ValueError("--camera-height is for real frames (--env kinect-playback); a "
+                         "simulated camera's height is --set sim.camera_height=H")
     return env
 
 

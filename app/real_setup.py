@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from app.commands.common import given_goal
+from app.commands.common import DEFAULT_CAMERA_HEIGHT, given_goal
 from effinav.episodes.model import ObjectNavEpisode
 from effinav.settings import RunConfig
 from effinav.sim.categories import canonical_category
@@ -71,6 +71,7 @@ def build_kinect_playback(args: argparse.Namespace, config: RunConfig) -> RealSe
         raise ValueError("--goals (multi-goal) is for simulated houses; give one --goal")
     goal = real_goal(args.goal)  # before the clip is opened: a bad goal fails at once
     path = Path(args.recording)
-    env = KinectPlaybackEnv(path, KinectConfig(), camera_height=args.camera_height)
+    height = getattr(args, "camera_height", None) or DEFAULT_CAMERA_HEIGHT
+    env = KinectPlaybackEnv(path, KinectConfig(), camera_height=height)
     episode = real_episode(f"kinect/{path.stem}", goal)
     return RealSetup(episode=episode, env=env, source=f"Kinect recording `{path.name}`")

@@ -188,6 +188,16 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
     (["episodes", "make", "--generated", "1", "--out", "/proc/x.json.gz"],  # before the draw
      "--out /proc/x.json.gz: cannot write there"),
     (["run", "--seed", "-1"], "argument --seed: must be at least 0, got -1"),
+    (["run", "--rooms", "0"], "argument --rooms: must be from 1 to 10, got 0"),  # num_rooms
+    (["run", "--env", "sim", "--camera-height", "0.5", "--max-steps", "2"],  # was ignored
+     "--camera-height is for real frames (--env kinect-playback)"),
+    (["run", "--houses", str(shared_path("procthor", "houses-train.jsonl.gz")), "--assets",
+      str(shared_path("procthor", "asset-database.json")), "--rooms", "3", "--max-steps", "2"],
+     "--rooms sizes the generated house of --env sim"),  # was ignored
+    (["live", "--robot", "none", "--network-interface", "eth9", "--agent", "frontier"],
+     "--network-interface needs --robot go2"),  # was ignored
+    (["live", "--dds-domain", "300"], "argument --dds-domain: must be from 0 to 232, got 300"),
+    (["live", "--camera-height", "-1"], "argument --camera-height: must be above 0, got -1"),
     (["run", "--record", "all", "--max-steps", "2"],  # eval's flag, once read as --recording
      "unrecognized arguments: --record all"),
     (["run", "--set", "sim.turn_deg=15", "--max-steps", "2"],  # the agent would plan 30

@@ -7,6 +7,9 @@ import tempfile
 from pathlib import Path
 
 DEFAULT_GOAL = "bed"
+DEFAULT_CAMERA_HEIGHT = 0.88
+"""Metres above the floor of the Kinect on the Go2 (and of the simulator's camera), for real
+frames when ``--camera-height`` is not given."""
 
 
 def given_goal(text: str | None) -> str:
@@ -39,6 +42,18 @@ def int_at_least(minimum: int):
         value = int(text)  # not an integer: argparse says "invalid integer value"
         if value < minimum:
             raise argparse.ArgumentTypeError(f"must be at least {minimum}, got {value}")
+        return value
+
+    return integer
+
+
+def int_from_to(low: int, high: int):
+    """An argparse ``type``: an integer in ``[low, high]``, refused with the flag's name (the
+    library's own check named its parameter, ``num_rooms``, not ``--rooms``)."""
+    def integer(text: str) -> int:
+        value = int(text)  # not an integer: argparse says "invalid integer value"
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"must be from {low} to {high}, got {value}")
         return value
 
     return integer

@@ -15,10 +15,13 @@ import sys
 
 from app.agent_setup import add_agent_args, build_agent, check_vlm_args
 from app.commands.common import (
+    DEFAULT_CAMERA_HEIGHT,
     DEFAULT_GOAL,
     add_config_args,
     add_parser,
     add_run_output_args,
+    int_from_to,
+    positive_float,
     recording_text,
     resolve_run_config,
 )
@@ -27,6 +30,8 @@ from app.real_setup import RealSetup, real_episode, real_goal
 from app.sinks import SinkOptions, add_sink_args
 from effinav.robots.go2_control import Go2ControlConfig
 from effinav.settings import require_matching_body
+
+DEFAULT_INTERFACE = "eth0"
 
 
 def register(sub) -> None:
@@ -46,12 +51,14 @@ def register(sub) -> None:
     parser.add_argument("--allow-motion", action="store_true",
                         help="let the robot move (default: a dry run that only perceives and "
                              "decides)")
-    parser.add_argument("--network-interface", default="eth0",
-                        help="the interface wired to the Go2 (192.168.123.x; default eth0)")
-    parser.add_argument("--dds-domain", type=int, default=0,
-                        help="DDS domain id of the Go2 (default 0)")
-    parser.add_argument("--camera-height", type=float, default=0.88,
-                        help="camera height above the floor, metres (default 0.88)")
+    parser.add_argument("--network-interface", default=None,
+                        help="the interface wired to the Go2 (192.168.123.x; default "
+                             f"{DEFAULT_INTERFACE})")
+    parser.add_argument("--dds-domain", type=int_from_to(0, 232), default=None,
+                        help="DDS domain id of the Go2, 0-232 (default 0)")
+    parser.add_argument("--camera-height", type=positive_float, default=DEFAULT_CAMERA_HEIGHT,
+                        help=f"camera height above the floor, metres (default "
+                             f"{DEFAULT_CAMERA_HEIGHT})")
     add_run_output_args(parser)
     add_agent_args(parser, default="effinav")
     add_sink_args(parser)
@@ -61,8 +68,14 @@ def register(sub) -> None:
 
 def main(args) -> int:
     config = resolve_run_config(args)
-    if args.allow_motion and args.robot == "none":
-        raise ValueError("--allow-motion needs --robot go2")
+    if args.robot == "none":
+        given = [flag for flag, value in (("--allow-motion", args.allow_motion or None),
+                                          ("--network-interface", args.network_interface),
+                                          ("--dds-domain", args.dds_domain))
+                 if value is not None]
+        if given:
+            raise ValueError(f"{' and '.join(given)} {'needs' if len(given) == 1 else 'need'} "
+                             "--robot go2 (--robot none drives no robot)")
     if args.robot == "go2":
         require_matching_body(config, "go2")
     check_vlm_args(args, has_ground_truth=False)
@@ -106,8 +119,9 @@ def build_live_setup(args, control: Go2ControlConfig) -> RealSetup:
         if args.robot == "go2":
             from effinav.robots.go2 import DdsTransport, Go2Robot
 
-            robot = Go2Robot(DdsTransport(args.network_interface, args.dds_domain),
-                             control)
+            transport = DdsTransport(args.network_interface or DEFAULT_INTERFACE,
+                                     args.dds_domain or 0)
+            robot = Go2Robot(transport, control)
             robot.connect()
     except BaseException:
         camera.close()
