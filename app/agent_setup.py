@@ -28,8 +28,9 @@ def add_agent_args(parser: argparse.ArgumentParser, default: str = "frontier") -
                      help="gt: the simulator's ground truth; vlm: Qwen2.5-VL grounding through "
                           "the --vlm backend; none: never detect (map only); auto (default): "
                           "gt in simulators, else vlm, or none when --vlm is the oracle")
-    det.add_argument("--segmenter", default="depth",
-                     help="depth (default, no weights) or mobilesam[:PATH/mobile_sam.pt]")
+    det.add_argument("--segmenter", default=None,
+                     help="the masks of --detector vlm: depth (default, no weights) or "
+                          "mobilesam[:PATH/mobile_sam.pt]")
 
 
 def build_agent(args: argparse.Namespace, config: RunConfig, room_lookup=None,
@@ -78,7 +79,7 @@ def build_detector(args: argparse.Namespace, config: RunConfig, has_ground_truth
     if getattr(vlm, "is_stand_in", False):
         raise ValueError("the oracle stand-in cannot detect objects; use --detector gt in the "
                          "simulator, or a real --vlm (openai, transformers) for --detector vlm")
-    return VLMDetector(vlm, segmenter=make_segmenter(getattr(args, "segmenter", "depth")))
+    return VLMDetector(vlm, segmenter=make_segmenter(getattr(args, "segmenter", None)))
 
 
 def detector_kind(args: argparse.Namespace, has_ground_truth: bool) -> str:
@@ -89,16 +90,19 @@ def detector_kind(args: argparse.Namespace, has_ground_truth: bool) -> str:
     return "gt" if has_ground_truth else "none" if _is_oracle(args) else "vlm"
 
 
-def check_vlm_args(args: argparse.Namespace, has_ground_truth: bool = True) -> None:
+def check_agent_args(args: argparse.Namespace, has_ground_truth: bool = True) -> None:
     """Before anything runs: a ValueError when ``--vlm`` names a backend this run never asks
     (``--agent frontier --vlm openai`` measured the frontier agent and said nothing), a
     PromptError when a template the run renders is missing or needs a field it does not
     give, or a ValueError when an ``--vlm openai`` server does not answer or refuses the
     key (otherwise every decision of every episode would wait out its retries and fall back
     to the nearest frontier).
-    Without ``--vlm-model`` the model the server lists becomes ``args.vlm_model``."""
+    Without ``--vlm-model`` the model the server lists becomes ``args.vlm_model``.
+    A ``--segmenter`` is checked too: unknown, or given where no VLM detector uses it, is a
+    ValueError."""
     from effinav.vlm.factory import check_options
 
+    _check_segmenter(args, has_ground_truth)
     if not _asks_vlm(args, has_ground_truth):
         given = [f"--vlm-{name}" for name in ("url", "model", "timeout")
                  if getattr(args, f"vlm_{name}", None) is not None]
@@ -124,6 +128,21 @@ def check_vlm_args(args: argparse.Namespace, has_ground_truth: bool = True) -> N
         raise ValueError(str(exc)) from None
     if getattr(args, "vlm_model", None) is None:
         args.vlm_model = vlm.model  # the served one: run.json says which model answered
+
+
+def _check_segmenter(args: argparse.Namespace, has_ground_truth: bool) -> None:
+    """``--segmenter`` cuts the masks of the VLM detector's boxes; with any other detector
+    (the simulator's ground truth, say) it was dropped without a word."""
+    spec = getattr(args, "segmenter", None)
+    if spec is None:
+        return
+    from effinav.perception.segmenter import check_segmenter_spec
+
+    check_segmenter_spec(spec)
+    kind = detector_kind(args, has_ground_truth)
+    if kind != "vlm":
+        raise ValueError(f"--segmenter {spec} is never used: it cuts the masks of --detector "
+                         f"vlm, and this run's detector is {kind}")
 
 
 def _check_prompts(args: argparse.Namespace, has_ground_truth: bool) -> None:

@@ -189,6 +189,11 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
      "--out /proc/x.json.gz: cannot write there"),
     (["run", "--seed", "-1"], "argument --seed: must be at least 0, got -1"),
     (["run", "--rooms", "0"], "argument --rooms: must be from 1 to 10, got 0"),  # num_rooms
+    (["run", "--segmenter", "mobilesam", "--max-steps", "2"],  # the gt detector cuts no masks
+     "--segmenter mobilesam is never used: it cuts the masks of --detector vlm, and this run's "
+     "detector is gt"),
+    (["run", "--segmenter", "sam2", "--max-steps", "2"],
+     "unknown segmenter 'sam2'; expected one of depth, mobilesam[:path]"),
     (["run", "--env", "sim", "--camera-height", "0.5", "--max-steps", "2"],  # was ignored
      "--camera-height is for real frames (--env kinect-playback)"),
     (["run", "--houses", str(shared_path("procthor", "houses-train.jsonl.gz")), "--assets",

@@ -181,6 +181,24 @@ def test_run_kinect_playback_refuses_the_oracle_for_decisions(recording, tmp_pat
     assert "ground truth" in result.stderr and "--vlm openai" in result.stderr
 
 
+def test_a_segmenter_is_taken_where_the_vlm_detector_uses_it_and_refused_elsewhere(
+        recording, tmp_path):
+    """On real frames with a real VLM the detector is the VLM's, whose masks --segmenter
+    cuts; with --detector none it is never used, and was dropped without a word."""
+    answers = tmp_path / "answers.jsonl"
+    answers.write_text('{"answer": "[]"}\n')
+    args = ["run", "--recording", str(recording), "--agent", "frontier", "--vlm",
+            f"replay:{answers}", "--segmenter", "depth", "--no-save", "--json"]
+    result = effinav(*args)
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout.strip().splitlines()[-1])["stop_reason"] == "env_end"
+    result = effinav("run", "--recording", str(recording), "--agent", "frontier",
+                     "--detector", "none", "--segmenter", "depth", "--no-save")
+    assert result.returncode == 2
+    assert ("--segmenter depth is never used: it cuts the masks of --detector vlm, and this "
+            "run's detector is none") in result.stderr
+
+
 def test_live_without_the_kinect_venv_is_one_line(monkeypatch, tmp_path):
     monkeypatch.setenv(kinect_bridge.KINECT_PYTHON_ENV, str(tmp_path / "no-python"))
     if kinect_bridge.pyk4a_in_process():

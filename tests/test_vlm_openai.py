@@ -310,10 +310,10 @@ def test_the_server_check_learns_the_model(server):
 def test_the_cli_check_records_the_served_model(server):
     import argparse
 
-    from app.agent_setup import check_vlm_args
+    from app.agent_setup import check_agent_args
 
     server.replies = [(200, json.dumps({"data": [{"id": "served-model"}]}).encode(), 0.0)]
     args = argparse.Namespace(agent="effinav", vlm="openai", vlm_url=server.url, vlm_model=None,
                               vlm_timeout=None, detector="auto")
-    check_vlm_args(args)
+    check_agent_args(args)
     assert args.vlm_model == "served-model"

@@ -42,7 +42,7 @@ def main(args) -> int:
                                   houses=None, assets=None, house_index=None, episodes=None,
                                   episode_id=None, goals=None, vlm="oracle", vlm_url=None,
                                   vlm_model=None, vlm_timeout=None, detector="gt",
-                                  segmenter="depth")
+                                  segmenter=None)
     outcome = run_from_args(run_args, config, run_name="demo")
     result = "found" if outcome.success else "did not find"
     print(f"demo: the {DEMO_AGENT} agent (VLM: the offline oracle stand-in) {result} the "

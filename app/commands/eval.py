@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from app.agent_setup import add_agent_args, check_vlm_args, vlm_spec
+from app.agent_setup import add_agent_args, check_agent_args, vlm_spec
 from app.commands.common import add_config_args, add_parser, int_at_least, resolve_run_config
 from app.eval_worker import RECORD_MODES, EvalOptions
 
@@ -66,7 +66,7 @@ def main(args) -> int:
     from effinav.episodes.scenes import require_procthor_files
 
     require_procthor_files(episodes, args.houses, args.assets)  # not an error line each
-    check_vlm_args(args)  # simulators: ground truth
+    check_agent_args(args)  # simulators: ground truth
     out = Path(args.out)
     options = EvalOptions(
         agent=args.agent, vlm=vlm_spec(args), vlm_url=args.vlm_url, vlm_model=args.vlm_model,

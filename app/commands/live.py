@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 import sys
 
-from app.agent_setup import add_agent_args, build_agent, check_vlm_args
+from app.agent_setup import add_agent_args, build_agent, check_agent_args
 from app.commands.common import (
     DEFAULT_CAMERA_HEIGHT,
     DEFAULT_GOAL,
@@ -78,7 +78,7 @@ def main(args) -> int:
                              "--robot go2 (--robot none drives no robot)")
     if args.robot == "go2":
         require_matching_body(config, "go2")
-    check_vlm_args(args, has_ground_truth=False)
+    check_agent_args(args, has_ground_truth=False)
     agent = build_agent(args, config, has_ground_truth=False)
     setup = build_live_setup(args, config.go2)
     sinks = SinkOptions.from_args(args, default_name=f"live-{args.agent}-"

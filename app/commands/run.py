@@ -7,7 +7,7 @@ import json
 import shutil
 import sys
 
-from app.agent_setup import add_agent_args, build_agent, check_vlm_args
+from app.agent_setup import add_agent_args, build_agent, check_agent_args
 from app.blueprint import episode_blueprint
 from app.commands.common import (
     add_config_args,
@@ -58,7 +58,7 @@ def main(args) -> int:
 def run_from_args(args, config: RunConfig, run_name: str):
     """Build the episode and the agent from ``args``, run it, record it; shared with demo."""
     setup = build_episode(args, config)
-    check_vlm_args(args, setup.has_ground_truth)
+    check_agent_args(args, setup.has_ground_truth)
     agent = build_agent(args, config, room_lookup=setup.room_lookup,
                         has_ground_truth=setup.has_ground_truth)
     sinks = SinkOptions.from_args(args, default_name=f"{run_name}-{setup.recording_name}")
