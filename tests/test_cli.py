@@ -207,6 +207,13 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
      "unrecognized arguments: --record all"),
     (["run", "--set", "sim.turn_deg=15", "--max-steps", "2"],  # the agent would plan 30
      "'sim.turn_deg' = 15 does not match 'agent.turn_deg' = 30"),
+    (["eval", "--compare", "a", "b", "--episodes", "e.json.gz", "--limit", "5", "--set",
+      "agent.turn_deg=30"],  # the three were ignored
+     "--compare prints two finished runs and runs nothing, so --episodes, --limit, --set would "
+     "be ignored: leave them out"),
+    (["eval", "--episodes", str(shared_path("habitat", "objectnav_hm3d_v2_val_mini",
+                                            "val_mini.json.gz")), "--seed", "3", "--out", "o"],
+     "--seed seeds the random agent; the frontier agent draws nothing"),  # was ignored
     (["eval", "--episodes", "e.json.gz", "--out", "o", "--workers", "0"],
      "argument --workers: must be at least 1, got 0"),
     (["episodes", "make", "--generated", "0", "--out", "x.json.gz"],

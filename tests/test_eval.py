@@ -246,6 +246,9 @@ def test_a_new_or_a_different_run_refuses_a_folder_with_results(first_run, episo
     code = cli_main(["eval", "--episodes", str(episodes_file), "--agent", "random",
                      "--max-steps", MAX_STEPS, "--out", str(first_run[0]), "--resume"])
     assert code == 2 and "different run (changed: agent)" in capsys.readouterr().err
+    code = cli_main(["eval", "--episodes", str(episodes_file), "--agent", "random", "--seed",
+                     "3", "--max-steps", MAX_STEPS, "--out", str(first_run[0]), "--resume"])
+    assert code == 2 and "changed: agent, seed" in capsys.readouterr().err  # it reaches the run
 
 
 @pytest.mark.slow

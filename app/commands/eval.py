@@ -37,7 +37,8 @@ def register(sub) -> None:
                         help="only the first N episodes")
     parser.add_argument("--max-steps", type=int, default=None,
                         help="step limit (default episode.max_steps = 500)")
-    parser.add_argument("--seed", type=int_at_least(0), default=0, help="seed of the random agent")
+    parser.add_argument("--seed", type=int_at_least(0), default=None,
+                        help="seed of the random agent (default 0)")
     parser.add_argument("--ray", metavar="ADDRESS",
                         help="run on this Ray cluster (e.g. auto, or 10.0.0.5:6379; needs the "
                              "'ray' extra)")
@@ -47,13 +48,29 @@ def register(sub) -> None:
     parser.set_defaults(handler=main)
 
 
+RUN_FLAGS = ("episodes", "out", "workers", "resume", "houses", "assets", "limit", "max_steps",
+             "seed", "ray", "vlm", "vlm_url", "vlm_model", "vlm_timeout", "segmenter", "config")
+"""The flags of a run to make, which ``--compare`` (of two finished runs) never reads."""
+
+
 def main(args) -> int:
     if args.compare:
+        given = [f"--{name.replace('_', '-')}" for name in RUN_FLAGS
+                 if getattr(args, name, None) not in (None, False)]
+        given += ["--record"] if args.record != "none" else []
+        given += ["--set"] if args.overrides else []
+        if given:
+            raise ValueError(f"--compare prints two finished runs and runs nothing, so "
+                             f"{', '.join(given)} would be ignored: leave "
+                             f"{'it' if len(given) == 1 else 'them'} out")
         print(compare(*args.compare), end="")
         return 0
     if not args.episodes or not args.out:
         raise ValueError("effinav eval needs --episodes FILE and --out DIR "
                          "(or --compare DIR_A DIR_B)")
+    if args.seed is not None and args.agent != "random":
+        raise ValueError(f"--seed seeds the random agent; the {args.agent} agent draws "
+                         "nothing (each episode file fixes its own starts)")
     from app.evaluation import EvalRun, evaluate
     from effinav.episodes.habitat_files import read_episodes
 
@@ -70,7 +87,7 @@ def main(args) -> int:
     out = Path(args.out)
     options = EvalOptions(
         agent=args.agent, vlm=vlm_spec(args), vlm_url=args.vlm_url, vlm_model=args.vlm_model,
-        vlm_timeout=args.vlm_timeout, seed=args.seed, config=config, houses=args.houses,
+        vlm_timeout=args.vlm_timeout, seed=args.seed or 0, config=config, houses=args.houses,
         assets=args.assets, record=args.record, recordings_dir=str(out / "recordings"),
         run_name=args.agent,
     )
