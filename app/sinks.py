@@ -47,18 +47,52 @@ def add_sink_args(parser: argparse.ArgumentParser, default_out: bool = True) -> 
     add_server_args(parser, memory_limit="512MiB")
 
 
+SERVER_FLAGS = {"bind": "--bind", "grpc_port": "--grpc-port", "web_port": "--web-port",
+                "server_memory_limit": "--server-memory-limit"}
+"""The flags that say how ``--serve`` serves, by their argparse names."""
+
+
 def add_server_args(parser: argparse.ArgumentParser, memory_limit: str) -> None:
-    """--bind, --grpc-port, --web-port and --server-memory-limit: how --serve serves."""
-    parser.add_argument("--bind", default="127.0.0.1", help="address --serve binds to")
-    parser.add_argument("--grpc-port", type=port_number, default=9876,
-                        help="gRPC port for --serve")
-    parser.add_argument("--web-port", type=port_number, default=9090,
-                        help="web viewer port for --serve")
+    """--bind, --grpc-port, --web-port and --server-memory-limit: how --serve serves. Their
+    defaults are None so that one given without --serve can be refused (see
+    :func:`server_settings`); ``memory_limit`` is the command's own default."""
+    parser.add_argument("--bind", help="address --serve binds to (default 127.0.0.1)")
+    parser.add_argument("--grpc-port", type=port_number,
+                        help="gRPC port for --serve (default 9876)")
+    parser.add_argument("--web-port", type=port_number,
+                        help="web viewer port for --serve (default 9090)")
     parser.add_argument(
-        "--server-memory-limit", type=memory_limit_text, default=memory_limit,
+        "--server-memory-limit", type=memory_limit_text,
         help="how much data --serve keeps before dropping the oldest "
              f"(e.g. 512MiB, 2GiB; default {memory_limit})",
     )
+    parser.set_defaults(server_memory_default=memory_limit)
+
+
+def check_sink_args(args: argparse.Namespace) -> None:
+    """A ValueError for sink flags that contradict each other or would be dropped; cheap, so
+    a command that opens devices calls it first."""
+    out = getattr(args, "out", None)
+    if out is not None and getattr(args, "no_save", False):
+        raise ValueError(f"--no-save writes no recording file and --out {out} writes one: "
+                         "give one of them")
+    server_settings(args)
+
+
+def server_settings(args: argparse.Namespace) -> dict:
+    """``bind``, ``grpc_port``, ``web_port`` and ``server_memory_limit`` as given, defaults
+    filled in. Given without ``--serve`` they were dropped without a word (``--bind 0.0.0.0``
+    served nobody): a ValueError naming them."""
+    settings = {name: getattr(args, name, None) for name in SERVER_FLAGS}
+    given = [SERVER_FLAGS[name] for name, value in settings.items() if value is not None]
+    if given and not getattr(args, "serve", False):
+        raise ValueError(f"{' and '.join(given)} {'says' if len(given) == 1 else 'say'} how "
+                         "--serve serves: add --serve, or leave "
+                         f"{'it' if len(given) == 1 else 'them'} out")
+    defaults = SinkOptions(server_memory_limit=getattr(args, "server_memory_default",
+                                                       SinkOptions.server_memory_limit))
+    return {name: getattr(defaults, name) if value is None else value
+            for name, value in settings.items()}
 
 
 MEMORY_UNITS = ("KiB", "MiB", "GiB", "TiB", "kB", "MB", "GB", "TB", "B")
@@ -117,6 +151,7 @@ class SinkOptions:
 
     @classmethod
     def from_args(cls, args: argparse.Namespace, default_name: str | None) -> SinkOptions:
+        check_sink_args(args)
         out = getattr(args, "out", None)
         if out is None and default_name and not getattr(args, "no_save", False):
             out = RECORDINGS_DIR / f"{safe_name(default_name)}.rrd"
@@ -124,10 +159,7 @@ class SinkOptions:
             out=Path(out) if out else None,
             connect=getattr(args, "connect", None),
             serve=bool(getattr(args, "serve", False)),
-            bind=getattr(args, "bind", "127.0.0.1"),
-            grpc_port=getattr(args, "grpc_port", 9876),
-            web_port=getattr(args, "web_port", 9090),
-            server_memory_limit=getattr(args, "server_memory_limit", "512MiB"),
+            **server_settings(args),
         )
 
 

@@ -189,6 +189,14 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
      "--out /proc/x.json.gz: cannot write there"),
     (["run", "--seed", "-1"], "argument --seed: must be at least 0, got -1"),
     (["run", "--rooms", "0"], "argument --rooms: must be from 1 to 10, got 0"),  # num_rooms
+    (["run", "--no-save", "--max-steps", "2"],  # with the --out every run line here gets
+     "--no-save writes no recording file and --out"),
+    (["run", "--bind", "0.0.0.0", "--max-steps", "2"],  # served nobody
+     "--bind says how --serve serves: add --serve, or leave it out"),
+    (["replay", "x.rrd", "--grpc-port", "9000", "--web-port", "9001"],
+     "--grpc-port and --web-port say how --serve serves"),
+    (["live", "--robot", "none", "--agent", "frontier", "--server-memory-limit", "1GiB"],
+     "--server-memory-limit says how --serve serves"),  # before the camera is opened
     (["run", "--segmenter", "mobilesam", "--max-steps", "2"],  # the gt detector cuts no masks
      "--segmenter mobilesam is never used: it cuts the masks of --detector vlm, and this run's "
      "detector is gt"),

@@ -27,7 +27,7 @@ from app.commands.common import (
 )
 from app.commands.run import exit_code, run_recorded
 from app.real_setup import RealSetup, real_episode, real_goal
-from app.sinks import SinkOptions, add_sink_args
+from app.sinks import SinkOptions, add_sink_args, check_sink_args
 from effinav.robots.go2_control import Go2ControlConfig
 from effinav.settings import require_matching_body
 
@@ -68,6 +68,7 @@ def register(sub) -> None:
 
 def main(args) -> int:
     config = resolve_run_config(args)
+    check_sink_args(args)  # before the camera and the robot are opened
     if args.robot == "none":
         given = [flag for flag, value in (("--allow-motion", args.allow_motion or None),
                                           ("--network-interface", args.network_interface),

@@ -22,7 +22,13 @@ from pathlib import Path
 
 from app.commands.common import add_parser
 from app.recording_reader import is_torn, whole_messages_copy
-from app.sinks import SinkOptions, add_server_args, require_free_ports, serve_hint
+from app.sinks import (
+    SinkOptions,
+    add_server_args,
+    require_free_ports,
+    serve_hint,
+    server_settings,
+)
 
 VIEWER_STOP_S = 5.0
 """How long the viewer gets to exit after Ctrl-C before it is killed."""
@@ -41,6 +47,7 @@ def register(sub) -> None:
 
 
 def main(args) -> int:
+    settings = server_settings(args)
     path = Path(args.recording)
     if not path.is_file():
         raise FileNotFoundError(f"no recording at {path}")
@@ -50,9 +57,7 @@ def main(args) -> int:
                   "messages", file=sys.stderr)
             path = whole_messages_copy(path, Path(tmp))
         if args.serve:
-            options = SinkOptions(bind=args.bind, grpc_port=args.grpc_port,
-                                  web_port=args.web_port,
-                                  server_memory_limit=args.server_memory_limit)
+            options = SinkOptions(**settings)
             require_free_ports(options, web_address=options.bind)  # the binary binds both
             command = [viewer_binary(), "--serve-web", "--bind", options.bind,
                        "--port", str(options.grpc_port),
