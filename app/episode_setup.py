@@ -186,6 +186,14 @@ def chosen_env(args: argparse.Namespace) -> str:
     if getattr(args, "house_index", None) is not None and env != "procthor":
         raise ValueError("--house-index picks a house of --houses: it needs --env procthor "
                          "(a stored episode names its own house)")
+    if getattr(args, "assets", None) and not houses:
+        raise ValueError("--assets goes with --houses (a ProcTHOR house needs both): give "
+                         "--houses FILE, or leave --assets out")
+    if getattr(args, "episode_id", None) is not None and not episodes:
+        raise ValueError("--episode-id picks an episode of --episodes FILE, which is not given")
+    if getattr(args, "scenes_dir", None) and env != "habitat":
+        raise ValueError(f"--scenes-dir is where --env habitat finds its scenes; this run's "
+                         f"env is {env} (add --env habitat)")
     if getattr(args, "rooms", None) is not None and (env != "sim" or episodes):
         raise ValueError("--rooms sizes the generated house of --env sim; this run's house "
                          "is given, not generated")

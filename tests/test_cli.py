@@ -189,6 +189,11 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
      "--out /proc/x.json.gz: cannot write there"),
     (["run", "--seed", "-1"], "argument --seed: must be at least 0, got -1"),
     (["run", "--rooms", "0"], "argument --rooms: must be from 1 to 10, got 0"),  # num_rooms
+    (["run", "--scenes-dir", "/tmp", "--max-steps", "2"],  # these three were ignored
+     "--scenes-dir is where --env habitat finds its scenes; this run's env is sim"),
+    (["run", "--episode-id", "3", "--max-steps", "2"],
+     "--episode-id picks an episode of --episodes file, which is not given"),
+    (["run", "--assets", "a.json", "--max-steps", "2"], "--assets goes with --houses"),
     (["run", "--no-save", "--max-steps", "2"],  # with the --out every run line here gets
      "--no-save writes no recording file and --out"),
     (["run", "--bind", "0.0.0.0", "--max-steps", "2"],  # served nobody
