@@ -16,6 +16,7 @@ from pathlib import Path
 
 from app.commands.common import (
     DEFAULT_CAMERA_HEIGHT,
+    comma_names,
     given_goal,
     int_at_least,
     int_from_to,
@@ -160,11 +161,7 @@ def _goals(args: argparse.Namespace) -> list[str]:
     if goals is not None:
         if args.goal is not None:
             raise ValueError("give either --goal or --goals, not both")
-        names = [g.strip() for g in goals.split(",")]
-        if "" in names:
-            raise ValueError(f"--goals {goals!r} has an empty name (item {names.index('') + 1});"
-                             " give comma-separated categories, e.g. bed,toilet")
-        return [canonical_category(g) for g in names]
+        return [canonical_category(g) for g in comma_names(goals, "--goals")]
     return [canonical_category(given_goal(args.goal))]
 
 

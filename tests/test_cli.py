@@ -185,6 +185,10 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
     (["episodes", "make", "--generated", "1", "--min-distance", "40", "--out", "x.json.gz"],
      "--min-distance 40 is above --max-distance 30: no episode could be drawn"),
     (["episodes", "merge", "only.json.gz", "--out", "m.json.gz"], "needs two or more files"),
+    (["episodes", "make", "--generated", "1", "--categories", "bed,,sofa", "--out", "x.json.gz"],
+     "--categories 'bed,,sofa' has an empty name (item 2)"),  # was "unknown category ''"
+    (["episodes", "make", "--generated", "1", "--assets", "a.json", "--out", "x.json.gz"],
+     "--assets goes with --houses"),  # was ignored
     (["episodes", "make", "--generated", "1", "--out", "/proc/x.json.gz"],  # before the draw
      "--out /proc/x.json.gz: cannot write there"),
     (["run", "--seed", "-1"], "argument --seed: must be at least 0, got -1"),

@@ -34,6 +34,16 @@ def rounded(value: float | None, digits: int) -> str:
     return "none" if value is None else f"{value:.{digits}f}"
 
 
+def comma_names(text: str, flag: str) -> list[str]:
+    """``a, b,c`` as ``["a", "b", "c"]``; an empty name is a ValueError naming ``flag`` and
+    the item, not a skipped item (``bed,,sofa``) or an "unknown category ''"."""
+    names = [name.strip() for name in text.split(",")]
+    if "" in names:
+        raise ValueError(f"{flag} {text!r} has an empty name (item {names.index('') + 1}); "
+                         "give comma-separated categories, e.g. bed,toilet")
+    return names
+
+
 def int_at_least(minimum: int):
     """An argparse ``type``: an integer no smaller than ``minimum``. A smaller one is
     argparse's one-line usage error naming the flag, not a failure deep in a seeded

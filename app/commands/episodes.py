@@ -6,7 +6,13 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from app.commands.common import add_parser, float_at_least, int_at_least, require_writable_file
+from app.commands.common import (
+    add_parser,
+    comma_names,
+    float_at_least,
+    int_at_least,
+    require_writable_file,
+)
 
 
 def register(sub) -> None:
@@ -67,7 +73,10 @@ def register(sub) -> None:
 def make_main(args) -> int:
     from effinav.episodes import make_episodes_for_generated, write_episodes
 
-    categories = [c.strip() for c in args.categories.split(",")] if args.categories else None
+    categories = comma_names(args.categories, "--categories") if args.categories else None
+    if args.assets and not args.houses:
+        raise ValueError("--assets goes with --houses (ProcTHOR houses); --generated houses "
+                         "need none")
     band = (args.min_distance, args.max_distance)
     if args.min_distance > args.max_distance:
         raise ValueError(f"--min-distance {args.min_distance:g} is above --max-distance "
