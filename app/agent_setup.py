@@ -100,11 +100,11 @@ def check_agent_args(args: argparse.Namespace, has_ground_truth: bool = True) ->
     Without ``--vlm-model`` the model the server lists becomes ``args.vlm_model``.
     A ``--segmenter`` is checked too: unknown, or given where no VLM detector uses it, is a
     ValueError."""
-    from effinav.vlm.factory import check_options
+    from effinav.vlm.factory import OPTIONS, check_options
 
     _check_segmenter(args, has_ground_truth)
     if not _asks_vlm(args, has_ground_truth):
-        given = [f"--vlm-{name}" for name in ("url", "model", "timeout")
+        given = [f"--vlm-{name}" for name in OPTIONS
                  if getattr(args, f"vlm_{name}", None) is not None]
         if getattr(args, "vlm", None) is not None:
             given.insert(0, f"--vlm {args.vlm}")
@@ -136,9 +136,9 @@ def _check_segmenter(args: argparse.Namespace, has_ground_truth: bool) -> None:
     spec = getattr(args, "segmenter", None)
     if spec is None:
         return
-    from effinav.perception.segmenter import check_segmenter_spec
+    from effinav.perception.segmenter import parse_segmenter_spec
 
-    check_segmenter_spec(spec)
+    parse_segmenter_spec(spec)  # a ValueError for an unknown one
     kind = detector_kind(args, has_ground_truth)
     if kind != "vlm":
         raise ValueError(f"--segmenter {spec} is never used: it cuts the masks of --detector "

@@ -16,7 +16,7 @@ class EpisodeError(ValueError):
     """A malformed episode entry; the message names it and what is wrong."""
 
 
-def entry_label(raw, number: int, kind: str = "episode") -> str:
+def _label(raw, number: int, kind: str) -> str:
     """How an entry is named in an error: by its ``episode_id`` where it has one, else by its
     place in the file (``episode 3 of the file``)."""
     if isinstance(raw, dict) and "episode_id" in raw:
@@ -24,10 +24,15 @@ def entry_label(raw, number: int, kind: str = "episode") -> str:
     return f"{kind} {number} of the file"
 
 
-def must_be_object(raw, label: str) -> None:
-    """An EpisodeError unless the entry ``raw`` is a JSON object."""
+@contextmanager
+def reading_entry(raw, number: int, kind: str = "episode") -> Iterator[None]:
+    """Read the ``number``-th entry ``raw`` (from 1) inside this: an entry that is not a JSON
+    object, or any error its reading raises, becomes an EpisodeError naming the entry."""
+    label = _label(raw, number, kind)
     if not isinstance(raw, dict):
         raise EpisodeError(f"{label} is {type(raw).__name__} {raw!r:.40}, not a JSON object")
+    with naming(label):
+        yield
 
 
 @contextmanager

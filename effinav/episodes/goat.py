@@ -25,7 +25,7 @@ import math
 import re
 from pathlib import PurePosixPath
 
-from effinav.episodes.errors import EpisodeError, entry_label, must_be_object, naming
+from effinav.episodes.errors import EpisodeError, reading_entry
 from effinav.episodes.habitat_frame import (
     position_from_habitat,
     view_points_from_habitat,
@@ -63,9 +63,7 @@ def episodes_from_goat(document: dict) -> list[ObjectNavEpisode]:
     """
     episodes = []
     for number, raw in enumerate(document["episodes"], 1):
-        label = entry_label(raw, number, kind="GOAT episode")
-        must_be_object(raw, label)
-        with naming(label):
+        with reading_entry(raw, number, kind="GOAT episode"):
             episode = _episode_from_goat(raw, document["goals"])
         if episode is not None:
             episodes.append(episode)

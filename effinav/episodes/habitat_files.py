@@ -19,7 +19,7 @@ import statistics
 from collections import Counter
 from pathlib import Path, PurePosixPath
 
-from effinav.episodes.errors import EpisodeError, entry_label, in_file, must_be_object, naming
+from effinav.episodes.errors import EpisodeError, in_file, naming, reading_entry
 from effinav.episodes.goat import episodes_from_goat, is_goat_document
 from effinav.episodes.habitat_frame import (
     position_from_habitat,
@@ -94,9 +94,7 @@ def _episodes_of(doc: dict, known: dict) -> list[ObjectNavEpisode]:
                 goals_by_key[key] = [_goal_from_habitat(g) for g in goals]
     episodes = []
     for number, raw in enumerate(doc.get("episodes", []), 1):
-        label = entry_label(raw, number)
-        must_be_object(raw, label)
-        with naming(label):
+        with reading_entry(raw, number):
             episodes.append(_episode_from_habitat(raw, goals_by_key, categories))
     return episodes
 

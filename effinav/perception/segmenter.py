@@ -250,13 +250,13 @@ def make_segmenter(spec: str | None = None, device: str | None = None) -> Segmen
     """The segmenter ``spec`` names: ``depth`` (the default, also for None or "") or
     ``mobilesam[:PATH]`` (PATH to ``mobile_sam.pt``, default ``~/.cache/effinav/mobile_sam.pt``).
     ``device`` goes to MobileSAM."""
-    name, arg = _parse_spec(spec)
+    name, arg = parse_segmenter_spec(spec)
     if name == "depth":
         return DepthBoxSegmenter()
     return MobileSAMSegmenter(arg or None, device=device)
 
 
-def _parse_spec(spec: str | None) -> tuple[str, str]:
+def parse_segmenter_spec(spec: str | None) -> tuple[str, str]:
     """``(name, arg)`` of a segmenter spec, or a ValueError for one :func:`make_segmenter`
     does not know. Cheap (nothing is loaded), so a run checks its spec before it starts."""
     name, _, arg = (spec or "depth").partition(":")
@@ -264,8 +264,3 @@ def _parse_spec(spec: str | None) -> tuple[str, str]:
     if (name == "depth" and not arg) or name == "mobilesam":
         return name, arg
     raise ValueError(f"unknown segmenter {spec!r}; expected one of {', '.join(SEGMENTER_SPECS)}")
-
-
-def check_segmenter_spec(spec: str | None) -> None:
-    """A ValueError when ``spec`` names no segmenter."""
-    _parse_spec(spec)
