@@ -17,7 +17,7 @@ def add_agent_args(parser: argparse.ArgumentParser, default: str = "frontier") -
                         help=f"which policy drives the robot (default {default})")
     vlm = parser.add_argument_group("VLM (for --agent effinav)")
     vlm.add_argument("--vlm", default=None,
-                     help="openai | transformers | oracle[:ERROR_RATE] | replay:FILE.jsonl "
+                     help="openai | transformers | oracle[:ERROR_RATE[:SEED]] | replay:FILE.jsonl "
                           "(default oracle, the offline ground-truth stand-in)")
     vlm.add_argument("--vlm-url", help="OpenAI-compatible endpoint, e.g. "
                                        "http://127.0.0.1:8000/v1 (key: EFFINAV_VLM_API_KEY)")

@@ -260,6 +260,10 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
      "--vlm-url: --vlm oracle does not read it; it is for --vlm openai"),  # ran the oracle
     (["run", "--agent", "effinav", "--vlm", "oracle", "--vlm-model", "qwen", "--max-steps", "2"],
      "--vlm-model: --vlm oracle does not read it; it is for --vlm openai or --vlm transformers"),
+    (["run", "--agent", "effinav", "--vlm", "oracle:0.2:x", "--max-steps", "2"],
+     "--vlm oracle:0.2:x: the text after the second colon is the seed of the errors"),
+    (["run", "--agent", "effinav", "--vlm", "oracle:0:3", "--max-steps", "2"],  # draws nothing
+     "--vlm oracle:0:3: a seed draws the errors, and an error rate of 0 makes none"),
     (["run", "--vlm-timeout", "5", "--max-steps", "2"],  # the frontier agent asks no VLM
      "--vlm-timeout is never asked: the frontier agent makes no vlm decisions"),
     (["eval", "--episodes", str(shared_path("habitat", "objectnav_hm3d_v2_val_mini",

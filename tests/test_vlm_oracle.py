@@ -110,6 +110,20 @@ def test_errors_are_independent_across_situations_and_repeat_in_the_same_one(sce
     assert 8 <= sum(here) <= 32 and 8 <= sum(there) <= 32  # about half of 40
 
 
+def test_the_seed_draws_another_set_of_errors_at_the_same_rate(scene):
+    """``oracle:RATE:SEED``: the same situation errs otherwise under another seed, and the
+    same under the same seed, so a result at a rate can be given with its spread."""
+    context, image, _ = scene
+
+    def errors(seed: int) -> list[bool]:
+        oracle = OracleVLM(error_rate=0.5, seed=seed)
+        return [ask_ego(oracle, context, image).parsed != 1 for _ in range(40)]
+
+    assert errors(3) == errors(3)
+    assert errors(3) != errors(0)
+    assert 8 <= sum(errors(3)) <= 32
+
+
 def test_global_check_accepts_new_space_and_rejects_explored_space(scene):
     context, _, check = scene
     oracle = OracleVLM()
@@ -209,6 +223,13 @@ def test_make_vlm_builds_the_labelled_stand_in():
         make_vlm("oracle:often")
     with pytest.raises(ValueError, match=r"\[0, 1\]"):
         make_vlm("oracle:2")
+    seeded = make_vlm("oracle:0.25:7")
+    assert (seeded.error_rate, seeded.seed) == (0.25, 7) and make_vlm("oracle:0.25").seed == 0
+    for spec in ("oracle:0.25:", "oracle:0.25:-1", "oracle:0.25:1.5"):
+        with pytest.raises(ValueError, match="seed of the errors"):
+            make_vlm(spec)
+    with pytest.raises(ValueError, match="error rate of 0 makes none"):
+        make_vlm("oracle:0:7")
 
 
 

@@ -81,7 +81,7 @@ def make_vlm(
     **kw: object,
 ) -> VLM:
     """The VLM ``spec`` names: ``openai``, ``transformers``, ``replay:FILE``,
-    ``oracle[:ERROR_RATE]`` or a registered one.
+    ``oracle[:ERROR_RATE[:SEED]]`` or a registered one.
 
     For ``openai`` and ``transformers`` an ARG after the colon is the model (the same as
     ``model``); ``timeout`` None keeps the backend's default; ``kw`` goes to the builder.
@@ -126,19 +126,38 @@ def _build_replay(arg, url, model, timeout, **kw) -> VLM:
 
 
 def _build_oracle(arg, url, model, timeout, **kw) -> VLM:
-    """``--vlm oracle[:ERROR_RATE]``, the ground-truth stand-in; imported on use, since it
-    pulls in the simulator's vocabulary and perception code that real backends never need."""
+    """``--vlm oracle[:ERROR_RATE[:SEED]]``, the ground-truth stand-in; imported on use, since
+    it pulls in the simulator's vocabulary and perception code that real backends never need.
+    SEED draws another set of errors at the same rate (default 0), so a result at a rate can be
+    given with its spread over error draws."""
     from effinav.vlm.oracle import OracleVLM
 
     if arg:
-        try:
-            kw["error_rate"] = float(arg)
-        except ValueError:
-            raise ValueError(
-                f"--vlm oracle:{arg}: the text after the colon is the error rate, a number in "
-                "[0, 1] (e.g. oracle:0.1)"
-            ) from None
+        rate_text, has_seed, seed_text = arg.partition(":")
+        kw["error_rate"] = _oracle_rate(arg, rate_text)
+        if has_seed:
+            kw["seed"] = _oracle_seed(arg, seed_text, kw["error_rate"])
     return OracleVLM(**kw)
+
+
+def _oracle_rate(arg: str, text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(
+            f"--vlm oracle:{arg}: the text after the colon is the error rate, a number in "
+            "[0, 1] (e.g. oracle:0.1), optionally followed by :SEED (e.g. oracle:0.1:3)"
+        ) from None
+
+
+def _oracle_seed(arg: str, text: str, rate: float) -> int:
+    if not text.strip().isdigit():
+        raise ValueError(f"--vlm oracle:{arg}: the text after the second colon is the seed of "
+                         "the errors, a whole number of 0 or more (e.g. oracle:0.1:3)")
+    if rate == 0:
+        raise ValueError(f"--vlm oracle:{arg}: a seed draws the errors, and an error rate of 0 "
+                         "makes none; give a rate above 0 (e.g. oracle:0.1:3)")
+    return int(text)
 
 
 register_backend("openai", _build_openai)
