@@ -25,14 +25,25 @@ from app.commands.common import require_writable_file
 APPLICATION_ID = "effinav"
 """One application id for every recording, so one blueprint serves all of them."""
 
-RECORDINGS_DIR = Path(__file__).resolve().parents[1] / "recordings"
+CHECKOUT = Path(__file__).resolve().parents[1]
+"""The folder above ``app/``: a checkout (it holds pyproject.toml) for an editable install, or
+site-packages for an installed wheel."""
+
+
+def default_recordings_dir() -> Path:
+    """Where a recording goes without ``--out``: the checkout's ``recordings/`` when run from
+    a checkout (the quick start), else ``recordings/`` in the working directory, since an
+    installed wheel's folder is site-packages, no place for a user's files."""
+    if (CHECKOUT / "pyproject.toml").is_file():
+        return CHECKOUT / "recordings"
+    return Path.cwd() / "recordings"
 
 
 def add_sink_args(parser: argparse.ArgumentParser, default_out: bool = True) -> None:
     parser.add_argument(
         "--out", metavar="FILE.rrd",
-        help="write the recording here (default: the checkout's "
-        "recordings/<run>-<scene>-<episode>.rrd)"
+        help="write the recording here (default: recordings/<run>-<scene>-<episode>.rrd in "
+        "the checkout, or in the working directory for an installed wheel)"
         if default_out else "write the recording to this file",
     )
     if default_out:
@@ -154,7 +165,7 @@ class SinkOptions:
         check_sink_args(args)
         out = getattr(args, "out", None)
         if out is None and default_name and not getattr(args, "no_save", False):
-            out = RECORDINGS_DIR / f"{safe_name(default_name)}.rrd"
+            out = default_recordings_dir() / f"{safe_name(default_name)}.rrd"
         return cls(
             out=Path(out) if out else None,
             connect=getattr(args, "connect", None),

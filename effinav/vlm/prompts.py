@@ -27,11 +27,18 @@ _FIELD = re.compile(r"\{([A-Za-z_][A-Za-z0-9_]*)\}")
 
 
 def default_prompts_dir() -> Path:
-    """``$EFFINAV_PROMPTS_DIR`` when set, else the ``prompts/`` folder beside the package."""
+    """``$EFFINAV_PROMPTS_DIR`` when set, else the package's ``prompts/``.
+
+    In a checkout ``effinav/prompts`` is a link to the repository's ``prompts/``, where the
+    templates live; an installed wheel holds a copy there (package data follows the link). A
+    checkout whose git made no links (``core.symlinks`` off) has a small text file there
+    instead, so the repository's folder is then read directly."""
     override = os.environ.get(PROMPTS_DIR_ENV)
     if override:
         return Path(override)
-    return Path(effinav.__file__).resolve().parents[1] / "prompts"
+    package = Path(effinav.__file__).resolve().parent
+    inside = package / "prompts"
+    return inside if inside.is_dir() else package.parent / "prompts"
 
 
 def available_prompts(prompts_dir: str | Path | None = None) -> list[str]:
