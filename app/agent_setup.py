@@ -41,7 +41,7 @@ def build_agent(args: argparse.Namespace, config: RunConfig, room_lookup=None,
     if args.agent == "random":
         from effinav.agents.random_agent import RandomAgent
 
-        return RandomAgent(seed=getattr(args, "seed", 0))
+        return RandomAgent(seed=getattr(args, "seed", None) or 0)
     if args.agent == "effinav" and not has_ground_truth and _is_oracle(args):
         raise ValueError(
             "--vlm oracle answers from simulator ground truth, which real frames do not have: "

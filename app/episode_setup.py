@@ -49,8 +49,9 @@ def add_episode_args(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--goals", default=None,
                        help="multi-goal episode: comma-separated categories found in order, "
                             "e.g. bed,toilet,bed (the generated house holds every one)")
-    group.add_argument("--seed", type=int_at_least(0), default=0,
-                       help="seed of the generated house and of the episode (default 0)")
+    group.add_argument("--seed", type=int_at_least(0), default=None,
+                       help="seed of the generated house and of the episode, and of the "
+                            "random agent (default 0)")
     group.add_argument("--rooms", type=int_from_to(1, 10), default=None,
                        help="number of rooms of the generated house (1-10, default: by seed)")
     group.add_argument("--houses", metavar="FILE", help="ProcTHOR houses .jsonl.gz")
@@ -105,7 +106,7 @@ def build_episode(args: argparse.Namespace, config: RunConfig) -> EpisodeSetup:
     goals = _goals(args)
     goal = goals[0]
     house, scene_id = _house_for(args, goals, env)
-    made = make_episodes([(scene_id, house)], per_house=1, seed=args.seed,
+    made = make_episodes([(scene_id, house)], per_house=1, seed=house_seed(args),
                          categories=[goal], success_distance=config.episode.success_distance,
                          resolution=config.sim.nav_resolution,
                          body_radius=config.sim.body_radius)
@@ -194,10 +195,22 @@ def chosen_env(args: argparse.Namespace) -> str:
     if getattr(args, "rooms", None) is not None and (env != "sim" or episodes):
         raise ValueError("--rooms sizes the generated house of --env sim; this run's house "
                          "is given, not generated")
+    if (getattr(args, "seed", None) is not None and getattr(args, "agent", None) != "random"
+            and (env in ("habitat", "kinect-playback") or episodes)):
+        given = "the Kinect clip" if env == "kinect-playback" else "--episodes"
+        raise ValueError(f"--seed draws a house and its start, and {given} gives them; "
+                         "leave --seed out (it seeds only the random agent)")
     if getattr(args, "camera_height", None) is not None and env != "kinect-playback":
         raise ValueError("--camera-height is for real frames (--env kinect-playback); a "
                          "simulated camera's height is --set sim.camera_height=H")
     return env
+
+
+def house_seed(args: argparse.Namespace) -> int:
+    """``--seed``, 0 when not given (the default is None so that a seed given where nothing
+    is drawn can be refused)."""
+    seed = getattr(args, "seed", None)
+    return 0 if seed is None else seed
 
 
 def _house_for(args: argparse.Namespace, goals: list[str], env: str) -> tuple[House, str]:
@@ -215,8 +228,9 @@ def _house_for(args: argparse.Namespace, goals: list[str], env: str) -> tuple[Ho
         return house, procthor_scene_id(args.houses, index)
     from effinav.sim.procedural import generate_house
 
-    house = generate_house(args.seed, num_rooms=args.rooms, required_categories=tuple(goals))
-    return house, generated_scene_id(args.seed)
+    seed = house_seed(args)
+    house = generate_house(seed, num_rooms=args.rooms, required_categories=tuple(goals))
+    return house, generated_scene_id(seed)
 
 
 def _stored_episode(args: argparse.Namespace) -> ObjectNavEpisode:

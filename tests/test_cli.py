@@ -113,9 +113,13 @@ def test_episodes_make_info_and_run_stored_episode(tmp_path):
     assert info["episodes"] == 4 and sum(info["scenes"].values()) == 4
     assert sum(info["categories"].values()) == 4
     result = effinav("run", "--episodes", str(path), "--episode-id", "1", "--agent", "random",
-                     "--max-steps", "5", "--json", "--out", str(tmp_path / "e.rrd"))
-    assert result.returncode == 0, result.stderr
+                     "--seed", "7", "--max-steps", "5", "--json", "--out", str(tmp_path / "e.rrd"))
+    assert result.returncode == 0, result.stderr  # the seed seeds the random agent
     assert json.loads(result.stdout)["episode_id"] == "1"
+    frontier = effinav("run", "--episodes", str(path), "--episode-id", "1", "--seed", "7",
+                       "--max-steps", "5", "--no-save")
+    assert frontier.returncode == 2 and "--seed draws a house and its start, and --episodes " \
+        "gives them" in frontier.stderr  # the stored episode ran, the seed was ignored
 
 
 def test_episodes_make_hidden_start_marks_every_episode(tmp_path):
@@ -252,6 +256,8 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
      "--houses loads a procthor house, which --env sim does not"),
     (["run", "--env", "sim", "--recording", "clip.mkv", "--max-steps", "2"],
      "--recording plays a kinect clip, which --env sim does not"),
+    (["run", "--recording", "clip.mkv", "--seed", "3"],  # was ignored
+     "--seed draws a house and its start, and the kinect clip gives them"),
     (["run", "--house-index", "3", "--max-steps", "2"],
      "--house-index picks a house of --houses: it needs --env procthor"),
     (["run", "--vlm", "openai", "--max-steps", "2"],  # the frontier agent asks no VLM
