@@ -61,9 +61,7 @@ def build_detector(args: argparse.Namespace, config: RunConfig, has_ground_truth
     """The goal detector: ground truth where a simulator gives it (and --detector auto), else
     Qwen2.5-VL grounding through the VLM backend, with the chosen segmenter for masks."""
     kind = detector_kind(args, has_ground_truth)
-    if kind == "gt" and not has_ground_truth:
-        raise ValueError("--detector gt reads simulator ground truth, which real frames do not "
-                         "have; use --detector vlm with a real --vlm, or --detector none")
+    _check_detector(kind, has_ground_truth, stand_in=False)
     if kind == "gt":
         return GroundTruthDetector(config.gt_detector)
     if kind == "none":
@@ -76,10 +74,19 @@ def build_detector(args: argparse.Namespace, config: RunConfig, has_ground_truth
     from effinav.perception.segmenter import make_segmenter
 
     vlm = build_vlm(args)
-    if getattr(vlm, "is_stand_in", False):
+    _check_detector(kind, has_ground_truth, stand_in=getattr(vlm, "is_stand_in", False))
+    return VLMDetector(vlm, segmenter=make_segmenter(getattr(args, "segmenter", None)))
+
+
+def _check_detector(kind: str, has_ground_truth: bool, stand_in: bool) -> None:
+    """A ValueError for a detector that cannot work: ground truth on real frames, or
+    grounding through a stand-in VLM (``stand_in``), which answers no detection question."""
+    if kind == "gt" and not has_ground_truth:
+        raise ValueError("--detector gt reads simulator ground truth, which real frames do not "
+                         "have; use --detector vlm with a real --vlm, or --detector none")
+    if kind == "vlm" and stand_in:
         raise ValueError("the oracle stand-in cannot detect objects; use --detector gt in the "
                          "simulator, or a real --vlm (openai, transformers) for --detector vlm")
-    return VLMDetector(vlm, segmenter=make_segmenter(getattr(args, "segmenter", None)))
 
 
 def detector_kind(args: argparse.Namespace, has_ground_truth: bool) -> str:
@@ -98,10 +105,13 @@ def check_agent_args(args: argparse.Namespace, has_ground_truth: bool = True) ->
     key (otherwise every decision of every episode would wait out its retries and fall back
     to the nearest frontier).
     Without ``--vlm-model`` the model the server lists becomes ``args.vlm_model``.
-    A ``--segmenter`` is checked too: unknown, or given where no VLM detector uses it, is a
-    ValueError."""
+    The detector and ``--segmenter`` are checked too: ground truth on real frames, grounding
+    through the oracle stand-in, or a segmenter unknown or given where no VLM detector uses
+    it, is a ValueError (an evaluation made each of them an error line per episode)."""
     from effinav.vlm.factory import OPTIONS, check_options
 
+    _check_detector(detector_kind(args, has_ground_truth), has_ground_truth,
+                    stand_in=_is_oracle(args))
     _check_segmenter(args, has_ground_truth)
     if not _asks_vlm(args, has_ground_truth):
         given = [f"--vlm-{name}" for name in OPTIONS

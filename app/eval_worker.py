@@ -36,6 +36,10 @@ class EvalOptions:
     seed: int
     """Base seed of the random agent (mixed with the episode's key)."""
     config: RunConfig
+    detector: str = "auto"
+    """``--detector``: auto (ground truth in the simulator), gt, vlm or none."""
+    segmenter: str | None = None
+    """``--segmenter`` of the VLM detector (None: its default)."""
     houses: str | None = None
     assets: str | None = None
     record: str = "none"
@@ -136,4 +140,5 @@ def _agent_args(episode: ObjectNavEpisode, options: EvalOptions) -> argparse.Nam
     key = f"{options.seed}:{episode.scene_id}:{episode.episode_id}"
     return argparse.Namespace(agent=options.agent, seed=zlib.crc32(key.encode()),
                               vlm=options.vlm, vlm_url=options.vlm_url,
-                              vlm_model=options.vlm_model, vlm_timeout=options.vlm_timeout)
+                              vlm_model=options.vlm_model, vlm_timeout=options.vlm_timeout,
+                              detector=options.detector, segmenter=options.segmenter)

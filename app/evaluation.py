@@ -31,8 +31,12 @@ from effinav.vlm.factory import backend_name
 RUN_FILE = "run.json"
 STAND_IN_VLMS = {"oracle": "offline ground-truth stand-in (reads the simulator), not a real VLM"}
 """VLM backends that are stand-ins, and how the summary labels them."""
-SAME_RUN_KEYS = ("agent", "vlm", "vlm_model", "seed", "episodes_file", "config")
+SAME_RUN_KEYS = ("agent", "vlm", "vlm_model", "seed", "detector", "segmenter", "episodes_file",
+                 "config")
 """What must match for --resume to add to an existing folder."""
+ADDED_RUN_KEYS = {"detector": "auto", "segmenter": None}
+"""Keys of run.json added since runs were first written, with the value an older run had (its
+detector was always the default), so an older run still resumes."""
 
 
 @dataclass
@@ -57,6 +61,7 @@ def describe_run(run: EvalRun) -> dict:
         "agent": o.agent, "vlm": vlm, "vlm_stand_in": backend in STAND_IN_VLMS,
         "vlm_note": STAND_IN_VLMS.get(backend), "vlm_url": o.vlm_url if vlm else None,
         "vlm_model": o.vlm_model if vlm else None, "seed": o.seed,
+        "detector": o.detector, "segmenter": o.segmenter,
         "episodes_file": run.episodes_file, "max_steps": o.config.episode.max_steps,
         "config": json.loads(json.dumps(to_dict(o.config))),
     }
@@ -114,7 +119,8 @@ def _prepare(run: EvalRun, info: dict) -> list[dict]:
         return []
     before = read_run_file(run_file)
     if before is not None:
-        changed = [k for k in SAME_RUN_KEYS if k != "config" and before.get(k) != info.get(k)]
+        changed = [k for k in SAME_RUN_KEYS
+                   if k != "config" and before.get(k, ADDED_RUN_KEYS.get(k)) != info.get(k)]
         earlier = _with_defaults(before.get("config"), to_dict(RunConfig()))
         changed += [f"config {k}" for k in _differences(earlier, info["config"])]
         if changed:

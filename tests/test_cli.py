@@ -232,6 +232,12 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
       "agent.turn_deg=30"],  # the three were ignored
      "--compare prints two finished runs and runs nothing, so --episodes, --limit, --set would "
      "be ignored: leave them out"),
+    (["eval", "--compare", "a", "b", "--agent", "effinav", "--detector", "vlm"],
+     "so --agent, --detector would be ignored"),
+    (["eval", "--episodes", str(shared_path("habitat", "objectnav_hm3d_v2_val_mini",
+                                            "val_mini.json.gz")), "--agent", "effinav",
+      "--detector", "vlm", "--out", "o"],  # was an error line in every episode
+     "the oracle stand-in cannot detect objects"),
     (["eval", "--episodes", str(shared_path("habitat", "objectnav_hm3d_v2_val_mini",
                                             "val_mini.json.gz")), "--seed", "3", "--out", "o"],
      "--seed seeds the random agent; the frontier agent draws nothing"),  # was ignored

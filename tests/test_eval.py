@@ -258,12 +258,34 @@ def test_a_run_from_before_a_setting_existed_resumes_unless_that_setting_changed
     shutil.copytree(first_run[0], out)
     info = json.loads((out / "run.json").read_text())
     del info["config"]["go2"], info["config"]["agent"]["stop_detour"]  # added since, say
+    del info["detector"], info["segmenter"]  # run.json has named them since session 39
     (out / "run.json").write_text(json.dumps(info))
     args = ["eval", "--episodes", str(episodes_file), "--agent", "frontier",
             "--max-steps", MAX_STEPS, "--out", str(out), "--resume"]
     assert cli_main(args) == 0  # every episode is done: nothing reruns
     assert cli_main([*args, "--set", "go2.watchdog_s=1"]) == 2
     assert "different run (changed: config go2.watchdog_s)" in capsys.readouterr().err
+    assert cli_main([*args, "--detector", "none"]) == 2
+    assert "different run (changed: detector)" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_the_detector_reaches_every_episode(tmp_path):
+    """``--detector none`` was dropped on the way to the workers, so each episode detected
+    with ground truth and the run scored as if the flag were not there."""
+    episodes = tmp_path / "easy.json.gz"
+    write_episodes(episodes, make_episodes()[:2])  # short ones
+    runs = {}
+    for detector in ("auto", "none"):
+        out = tmp_path / detector
+        assert cli_main(["eval", "--episodes", str(episodes), "--detector", detector,
+                         "--workers", "1", "--max-steps", MAX_STEPS, "--out", str(out)]) == 0
+        runs[detector] = lines_of(out)
+        assert json.loads((out / "run.json").read_text())["detector"] == detector
+    assert any(line["success"] for line in runs["auto"])
+    assert not any(line["success"] for line in runs["none"])  # it never sees the goal
+    assert "goal detector: none" in (tmp_path / "none" / "report.md").read_text()
+    assert "goal detector" not in (tmp_path / "auto" / "report.md").read_text()
 
 
 @pytest.mark.slow

@@ -58,6 +58,8 @@ def main(args) -> int:
         given = [f"--{name.replace('_', '-')}" for name in RUN_FLAGS
                  if getattr(args, name, None) not in (None, False)]
         given += ["--record"] if args.record != "none" else []
+        given += ["--agent"] if args.agent != "frontier" else []  # a default given is harmless
+        given += ["--detector"] if args.detector != "auto" else []
         given += ["--set"] if args.overrides else []
         if given:
             raise ValueError(f"--compare prints two finished runs and runs nothing, so "
@@ -87,7 +89,8 @@ def main(args) -> int:
     out = Path(args.out)
     options = EvalOptions(
         agent=args.agent, vlm=vlm_spec(args), vlm_url=args.vlm_url, vlm_model=args.vlm_model,
-        vlm_timeout=args.vlm_timeout, seed=args.seed or 0, config=config, houses=args.houses,
+        vlm_timeout=args.vlm_timeout, seed=args.seed or 0, config=config,
+        detector=args.detector, segmenter=args.segmenter, houses=args.houses,
         assets=args.assets, record=args.record, recordings_dir=str(out / "recordings"),
         run_name=args.agent,
     )

@@ -45,6 +45,9 @@ def render_report(summary: dict) -> str:
             f"* episode file: `{s.get('episodes_file')}`, step limit {s.get('max_steps')}"]
     if s.get("vlm_note"):
         out.append(f"* VLM: {s['vlm']}: {s['vlm_note']}")
+    if s.get("detector") not in (None, "auto"):
+        segmenter = f", masks from {s['segmenter']}" if s.get("segmenter") else ""
+        out.append(f"* goal detector: {s['detector']}{segmenter} (--detector)")
     if s.get("vlm_calls_per_episode") is not None:
         out.append(f"* VLM calls per episode (median): {s['vlm_calls_per_episode']:g}")
     if s.get("episodes_with_vlm_errors"):
