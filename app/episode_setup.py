@@ -196,7 +196,7 @@ def chosen_env(args: argparse.Namespace) -> str:
         raise ValueError("--rooms sizes the generated house of --env sim; this run's house "
                          "is given, not generated")
     if (getattr(args, "seed", None) is not None and getattr(args, "agent", None) != "random"
-            and (env in ("habitat", "kinect-playback") or episodes)):
+            and (env == "kinect-playback" or episodes)):  # habitat needs --episodes
         given = "the Kinect clip" if env == "kinect-playback" else "--episodes"
         raise ValueError(f"--seed draws a house and its start, and {given} gives them; "
                          "leave --seed out (it seeds only the random agent)")
