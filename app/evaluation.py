@@ -3,8 +3,8 @@
 The folder holds ``run.json`` (what is being run), ``results.jsonl`` (one line per finished
 episode, written only here, in this process), and once the episodes are done
 ``summary.json``, ``report.md`` and the PNG plots, all rebuilt from results.jsonl; recordings
-go to ``recordings/``. A resumed run must be the same run (agent, VLM, seed, episode file,
-config), else its lines would mix two experiments.
+go to ``recordings/``. A resumed run must be the same run (agent, VLM, seed, detector,
+episode file, config: effinav.eval.run_setup), else its lines would mix two experiments.
 """
 
 from __future__ import annotations
@@ -24,19 +24,13 @@ from effinav.episodes.model import ObjectNavEpisode
 from effinav.eval.plots import write_plots
 from effinav.eval.report import render_report
 from effinav.eval.results import RESULTS_FILE, ResultsWriter, load_results, result_key
+from effinav.eval.run_setup import setup_differences
 from effinav.eval.summary import summarize_run
-from effinav.settings import RunConfig
 from effinav.vlm.factory import backend_name
 
 RUN_FILE = "run.json"
 STAND_IN_VLMS = {"oracle": "offline ground-truth stand-in (reads the simulator), not a real VLM"}
 """VLM backends that are stand-ins, and how the summary labels them."""
-SAME_RUN_KEYS = ("agent", "vlm", "vlm_model", "seed", "detector", "segmenter", "episodes_file",
-                 "config")
-"""What must match for --resume to add to an existing folder."""
-ADDED_RUN_KEYS = {"detector": "auto", "segmenter": None}
-"""Keys of run.json added since runs were first written, with the value an older run had (its
-detector was always the default), so an older run still resumes."""
 
 
 @dataclass
@@ -119,10 +113,7 @@ def _prepare(run: EvalRun, info: dict) -> list[dict]:
         return []
     before = read_run_file(run_file)
     if before is not None:
-        changed = [k for k in SAME_RUN_KEYS
-                   if k != "config" and before.get(k, ADDED_RUN_KEYS.get(k)) != info.get(k)]
-        earlier = _with_defaults(before.get("config"), to_dict(RunConfig()))
-        changed += [f"config {k}" for k in _differences(earlier, info["config"])]
+        changed = [name for name, _, _ in setup_differences(before, info)]
         if changed:
             raise ValueError(f"--resume: {run.out} holds a different run (changed: "
                              f"{', '.join(changed)}); choose another --out")
@@ -144,25 +135,6 @@ def read_run_file(path: Path) -> dict | None:
     if not isinstance(info, dict):
         raise ValueError(f"{path} is not a run description: expected a JSON object")
     return info
-
-
-def _with_defaults(config, defaults: dict):
-    """An earlier run's config dict with the settings added since filled in at their
-    defaults: a new setting at its default changes nothing, so it must not stop a resume."""
-    if not isinstance(config, dict) or not isinstance(defaults, dict):
-        return config
-    filled = dict(defaults)
-    for key, value in config.items():
-        filled[key] = _with_defaults(value, defaults.get(key))
-    return filled
-
-
-def _differences(a, b, prefix: str = "") -> list[str]:
-    """Dotted keys whose values differ between two config dicts (a key only one has counts)."""
-    if not isinstance(a, dict) or not isinstance(b, dict):
-        return [prefix.rstrip(".") or "(all)"] if a != b else []
-    return [d for k in sorted(set(a) | set(b))
-            for d in _differences(a.get(k), b.get(k), f"{prefix}{k}.")]
 
 
 def _lines(run: EvalRun, todo: list[ObjectNavEpisode]) -> Iterator[dict]:

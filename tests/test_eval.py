@@ -334,6 +334,25 @@ def test_compare_prints_both_runs_and_writes_nothing(first_run, tmp_path, capsys
         assert (f"| {run} | {common.episodes} | {common.choices} | 0 | {common.driven_m:.1f} | "
                 f"{common.excess_m:.1f} |") in text
     assert {p: p.stat().st_mtime_ns for d in (a, b) for p in d.rglob("*")} == before
+    assert "set up: unknown (a run folder has no run.json)" in text
+
+
+@pytest.mark.slow
+def test_compare_says_what_was_set_up_differently(first_run, tmp_path, capsys):
+    a, b = first_run[0], tmp_path / "b"
+    shutil.copytree(a, b)
+    assert cli_main(["eval", "--compare", str(a), str(b)]) == 0
+    assert "set up alike: the same agent, VLM, seed, detector, episode file and settings" \
+        in capsys.readouterr().out
+    info = json.loads((b / "run.json").read_text())
+    info["detector"] = "none"
+    info["config"]["agent"]["stop_in_sight"] = True
+    info["config"]["episode"]["max_steps"] = 300
+    (b / "run.json").write_text(json.dumps(info))
+    assert cli_main(["eval", "--compare", str(a), str(b)]) == 0
+    assert ('set up differently (A -> B): detector "auto" -> "none"; config '
+            f"agent.stop_in_sight false -> true; config episode.max_steps {MAX_STEPS} -> 300"
+            ) in capsys.readouterr().out
 
 
 @pytest.mark.slow

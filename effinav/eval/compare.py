@@ -12,12 +12,15 @@ came from the exploration decisions.
 
 from __future__ import annotations
 
+import json
+
 from effinav.eval.decisions import choice_totals, costliest_decisions
 from effinav.eval.metrics import aggregate
 from effinav.eval.paired import paired_ratio
 from effinav.eval.path_split import episode_split, path_split
 from effinav.eval.report import SPLIT_NOTE, method_name, pct, split_table, table
 from effinav.eval.results import result_key
+from effinav.eval.run_setup import setup_differences
 from effinav.eval.summary import line_metrics
 
 
@@ -36,7 +39,7 @@ def compare_runs(name_a: str, lines_a: list[dict], name_b: str, lines_b: list[di
     label_b = f"B: {name_b} ({method_name(run_b)})" if run_b else f"B: {name_b}"
     out = [label_a, label_b,
            f"episodes in common: {len(common)} (only in A: {len(a) - len(common)}, "
-           f"only in B: {len(b) - len(common)})", ""]
+           f"only in B: {len(b) - len(common)})", *_setup(run_a, run_b), ""]
     out += table(["run", "episodes", "SR↑", "SPL↑", "EoS↑"],
                  [[run, r.overall.episodes, pct(r.overall.sr), pct(r.overall.spl),
                    pct(r.overall.eos)] for run, r in (("A", report_a), ("B", report_b))])
@@ -72,6 +75,22 @@ def _spl(line: dict) -> float:
 
 def _calls(line: dict) -> int:
     return int(line.get("vlm_calls") or 0)
+
+
+def _setup(run_a: dict | None, run_b: dict | None) -> list[str]:
+    """What was set up differently (from run.json), so that a gain is read against what was
+    changed, and a change nobody meant (another step limit, another episode file) shows."""
+    if run_a is None or run_b is None:
+        return ["set up: unknown (a run folder has no run.json)"]
+    changed = setup_differences(run_a, run_b)
+    if not changed:
+        return ["set up alike: the same agent, VLM, seed, detector, episode file and settings"]
+    return ["set up differently (A -> B): "
+            + "; ".join(f"{name} {_shown(x)} -> {_shown(y)}" for name, x, y in changed)]
+
+
+def _shown(value) -> str:
+    return json.dumps(value) if isinstance(value, (str, bool)) or value is None else str(value)
 
 
 def _spl_gain(common: list, a: dict, b: dict) -> list[str]:
