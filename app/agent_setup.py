@@ -47,19 +47,25 @@ def build_agent(args: argparse.Namespace, config: RunConfig, room_lookup=None,
             "--vlm oracle answers from simulator ground truth, which real frames do not have: "
             "give a real VLM (--vlm openai --vlm-url URL, --vlm transformers, "
             "--vlm replay:FILE.jsonl), or --agent frontier to map without decisions")
-    detector = build_detector(args, config, has_ground_truth)
     if args.agent == "frontier":
         from effinav.agents.frontier import FrontierAgent
 
-        return FrontierAgent(detector, config.agent)
+        return FrontierAgent(build_detector(args, config, has_ground_truth), config.agent)
     from effinav.agents.effinav_agent import EffiNavAgent
 
-    return EffiNavAgent(build_vlm(args, room_lookup), detector, config.agent, config.effinav)
+    vlm = build_vlm(args, room_lookup)
+    detector = build_detector(args, config, has_ground_truth, vlm=vlm)
+    return EffiNavAgent(vlm, detector, config.agent, config.effinav)
 
 
-def build_detector(args: argparse.Namespace, config: RunConfig, has_ground_truth: bool):
+def build_detector(args: argparse.Namespace, config: RunConfig, has_ground_truth: bool,
+                   vlm=None):
     """The goal detector: ground truth where a simulator gives it (and --detector auto), else
-    Qwen2.5-VL grounding through the VLM backend, with the chosen segmenter for masks."""
+    Qwen2.5-VL grounding through the VLM backend, with the chosen segmenter for masks.
+
+    ``vlm`` is the agent's own, when it has one: one backend answers both, so a local model is
+    loaded once, and a replay file is read by one reader in the order the questions come (two
+    readers each started at its first line)."""
     kind = detector_kind(args, has_ground_truth)
     _check_detector(kind, has_ground_truth, stand_in=False)
     if kind == "gt":
@@ -73,7 +79,7 @@ def build_detector(args: argparse.Namespace, config: RunConfig, has_ground_truth
     from effinav.perception.qwen_detector import VLMDetector
     from effinav.perception.segmenter import make_segmenter
 
-    vlm = build_vlm(args)
+    vlm = vlm if vlm is not None else build_vlm(args)
     _check_detector(kind, has_ground_truth, stand_in=getattr(vlm, "is_stand_in", False))
     return VLMDetector(vlm, segmenter=make_segmenter(getattr(args, "segmenter", None)))
 

@@ -18,8 +18,9 @@ CAMERA_OVERLAYS = ("rgb", "candidates/**", "detections", "goal_mask")
 MAP_LAYERS = ("occupancy", "frontiers", "path", "destination", "goal", "agent/**")
 """The map view: the class image of the map with the agent, its plan and its targets, all in
 map pixels."""
-VLM_MODULES = ("ego", "check")
-"""Module a (numbered RGB regions) and module b (the coloured top-down map)."""
+VLM_MODULES = ("ego", "check", "detect")
+"""Module a (numbered RGB regions), module b (the coloured top-down map) and the VLM
+detector's grounding question (empty where the simulator's ground truth detects)."""
 PROGRESS_METRICS = ("distance_to_goal", "path_length")
 """The metrics in metres; every other metrics/* entity is a time in milliseconds."""
 COMPARED_METRICS = ("distance_to_goal", "path_length", "agent_step_ms")

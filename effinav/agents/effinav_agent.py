@@ -286,7 +286,8 @@ class EffiNavAgent(ExploringAgent):
         return None
 
     def _record(self, trace: StepTrace, exchange) -> None:
-        trace.exchanges.append(exchange)
+        """Keep the exchange, and count its questions (a summary is a question of its own)."""
+        super()._record(trace, exchange)
         self.vlm_calls += 1 + (1 if getattr(exchange, "summary_prompt", None) else 0)
 
     def _show_oracle(self, views, projected, layers, offered, checking=None) -> None:

@@ -248,7 +248,7 @@ class ExploringAgent(Agent):
             trace.event("collision", "the last move was blocked", "INFO")
         self._recall(observation, trace)
         self._look_for_goal(observation, trace)
-        self._look_for_others(observation)
+        self._look_for_others(observation, trace)
         t1 = time.perf_counter()
         free = self._traversable(observation, trace)
         trace.timings_ms["map"] = map_ms + (time.perf_counter() - t1) * 1000.0
@@ -567,7 +567,7 @@ class ExploringAgent(Agent):
         if approaching and self.step_count - self._last_detect < self.config.redetect_every:
             return
         self._last_detect = self.step_count
-        detections = self.detector.detect(observation, self.goal)
+        detections = self._detect(observation, self.goal, trace)
         trace.detections = detections
         points = [goal_points(d.mask, observation) for d in detections if d.mask is not None]
         points = [p for p in points if len(p)]
@@ -600,7 +600,7 @@ class ExploringAgent(Agent):
         trace.event("memory_hit", f"{self.goal} remembered at ({centre[0]:.1f}, {centre[1]:.1f})"
                     f", seen {known.sightings} time(s); driving there directly", "INFO")
 
-    def _look_for_others(self, observation: Observation) -> None:
+    def _look_for_others(self, observation: Observation, trace: StepTrace) -> None:
         """Remember the episode's other goal categories when they come into view (every
         ``memory_every`` steps: a real detector costs a call per category)."""
         others = [c for c in self.remember if c != self.goal]
@@ -608,12 +608,27 @@ class ExploringAgent(Agent):
             return
         self._last_memory_look = self.step_count
         for category in others:
-            for detection in self.detector.detect(observation, category):
+            for detection in self._detect(observation, category, trace):
                 if detection.mask is None:
                     continue
                 points = goal_points(detection.mask, observation)
                 if len(points):
                     self.memory.add(category, points, self.step_count)
+
+    def _detect(self, observation: Observation, category: str, trace: StepTrace) -> list:
+        """The detector's detections of ``category``. A detector that asks a VLM keeps the
+        question in ``last_exchange``; it goes into the step's trace like the decisions'
+        exchanges, so the recording shows what the detector was asked and answered."""
+        detections = self.detector.detect(observation, category)
+        exchange = getattr(self.detector, "last_exchange", None)
+        if exchange is not None:
+            self.detector.last_exchange = None  # taken: a later step must not log it again
+            self._record(trace, exchange)
+        return detections
+
+    def _record(self, trace: StepTrace, exchange) -> None:
+        """Keep one VLM exchange of this step in its trace."""
+        trace.exchanges.append(exchange)
 
     def frontier_points(self) -> np.ndarray | None:
         """World (x, y) of the last frontier clusters' representative cells, None if none."""

@@ -1,0 +1,67 @@
+"""The VLM detector's grounding questions are part of the record, as the decisions' are.
+
+Before, the detector kept its question in ``last_exchange`` and nobody read it: a recording of
+a run that grounds the goal with a VLM (every real run) held none of the questions the
+detector asked, and ``vlm_calls`` did not count them. Real parts throughout: the replay VLM
+through the CLI, the real logger, recordings read back with Rerun's reader.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from app.agent_setup import build_agent
+from app.cli import main
+from app.recording_reader import Recording, events, exchanges, vlm_images
+from effinav.settings import RunConfig
+
+ANSWERS = ["[]", "I cannot see a bed here", "[]", "[]", "[]", "[]", "[]", "[]"]
+"""Grounding answers: nothing found, then one the detector cannot read, then nothing."""
+
+
+def answers_file(tmp_path):
+    path = tmp_path / "answers.jsonl"
+    path.write_text("".join(json.dumps({"answer": a}) + "\n" for a in ANSWERS))
+    return path
+
+
+def test_the_detectors_questions_are_recorded_in_the_order_asked(tmp_path):
+    out = tmp_path / "detect.rrd"
+    assert main(["run", "--env", "sim", "--agent", "frontier", "--detector", "vlm", "--vlm",
+                 f"replay:{answers_file(tmp_path)}", "--goal", "bed", "--seed", "3",
+                 "--max-steps", "4", "--out", str(out)]) == 0
+    recording = Recording(out)
+    asked = [x for x in exchanges(recording) if x["module"] == "detect"]
+    assert [x["raw_answer"] for x in asked] == ANSWERS[:4]  # one question a step, in order
+    assert [x["step"] for x in asked] == sorted(x["step"] for x in asked)
+    assert all("bed" in x["prompt"] for x in asked)
+    assert "no readable bbox_2d box" in asked[1]["anomalies"][0]
+    assert any(e["kind"] == "unparseable_answer" and "vlm detect" in e["message"]
+               for e in events(recording))
+    names = [name for name, _ in vlm_images(recording, asked[0]["step"])]
+    assert names == ["detect_1"]  # the frame exactly as sent
+
+
+def test_an_effinav_agent_counts_its_grounding_questions(tmp_path):
+    from effinav.episodes import write_episodes
+    from tests.test_eval import lines_of, make_episodes
+
+    episodes = tmp_path / "one.json.gz"
+    write_episodes(episodes, make_episodes()[:1])
+    out = tmp_path / "run"
+    assert main(["eval", "--episodes", str(episodes), "--agent", "effinav", "--detector", "vlm",
+                 "--vlm", f"replay:{answers_file(tmp_path)}", "--workers", "1",
+                 "--max-steps", "4", "--out", str(out)]) == 0
+    (line,) = lines_of(out)
+    assert line["vlm_calls"] == 4  # the spin's four grounding questions, no decision yet
+
+
+def test_the_agent_and_its_detector_ask_one_vlm(tmp_path):
+    """Two backends would load a local model twice, and read a replay file twice from its
+    first line, so the detector would get the decisions' answers."""
+    args = argparse.Namespace(agent="effinav", vlm=f"replay:{answers_file(tmp_path)}",
+                              vlm_url=None, vlm_model=None, vlm_timeout=None, detector="vlm",
+                              segmenter=None, seed=None)
+    agent = build_agent(args, RunConfig(), has_ground_truth=False)
+    assert agent.detector.vlm is agent.vlm
