@@ -392,13 +392,13 @@ def exchange_record(ex) -> dict:
     """The JSON-ready fields of a VQA exchange. Images go to their own entities; ``images``
     counts them, so a reader can pair each exchange with its image rows."""
     fields = ("module", "raw_answer", "summary_prompt", "summary_answer", "parsed", "accepted",
-              "reason", "retries", "latency_s", "error", "candidate", "anomalies")
+              "reason", "retries", "latency_s", "error", "candidate", "anomalies", "replies")
     record = {}
     for name in fields:
         if hasattr(ex, name):
             value = getattr(ex, name)
-            if isinstance(value, (list, tuple)):
-                record[name] = [str(item) for item in value]
+            if isinstance(value, (list, tuple)):  # replies are JSON objects, anomalies text
+                record[name] = [item if isinstance(item, dict) else str(item) for item in value]
             elif isinstance(value, (str, int, float, bool, type(None))):
                 record[name] = value
             else:

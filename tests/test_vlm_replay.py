@@ -44,6 +44,7 @@ def test_extra_keys_are_ignored(tmp_path):
         ("not json", "not valid JSON"),
         ('{"answer": 3}', 'expected an object like {"answer": "..."}'),
         ('{"reply": "3"}', 'expected an object like {"answer": "..."}'),
+        ('{"answer": "3", "error": "timed out"}', 'expected an object like {"answer": "..."}'),
         ('["3"]', 'expected an object like {"answer": "..."}'),
     ],
 )
@@ -70,3 +71,13 @@ def test_exhausted_replay_gives_no_decision(tmp_path):
     exchange = ask_choice(ReplayVLM(path), [IMAGE], "bed", 3)
     assert exchange.accepted is False and exchange.parsed is None
     assert "replay file exhausted after 1 answers" in exchange.error
+
+
+def test_an_error_line_fails_the_question_again(tmp_path):
+    """A recorded failure (a timed-out server, say) is replayed as a failure, so the agent
+    falls back where it fell back before."""
+    path = write_lines(tmp_path / "e.jsonl", ['{"error": "timed out (gave up after 3 attempt(s))"}',
+                                              '{"answer": "1"}'])
+    exchange = ask_choice(ReplayVLM(path), [IMAGE], "bed", 3)
+    assert exchange.accepted is False and exchange.error == "timed out (gave up after 3 attempt(s))"
+    assert exchange.replies == [{"error": "timed out (gave up after 3 attempt(s))"}]

@@ -6,7 +6,8 @@ every exploration target chosen with the metres driven on it and the progress th
 costliest is where to look first), and the episode outcome, read back from the .rrd itself.
 ``--step N --dump DIR`` writes the exact images the VLM was sent at step N, and the camera
 frame, as PNG files, with that step's exchanges as JSON: enough to re-ask the question outside
-the agent.
+the agent. ``--answers FILE`` writes every reply as a replay file (app.answer_file), to run the
+episode again with one answer changed.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from app.answer_file import write_answer_file
 from app.commands.common import add_parser, make_folder, rounded
 from app.recording_reader import (
     Recording,
@@ -53,6 +55,10 @@ def register(sub) -> None:
                              "first, with what was asked and answered at their steps")
     parser.add_argument("--dump", metavar="DIR",
                         help="with --step: write that step's VLM images and camera frame here")
+    parser.add_argument("--answers", metavar="FILE.jsonl",
+                        help="write every VLM reply, in the order asked, as a replay file: "
+                             "--vlm replay:FILE asks the run again (edit a line to see what "
+                             "another answer would have done)")
     parser.set_defaults(handler=main)
 
 
@@ -63,9 +69,15 @@ def main(args) -> int:
         raise ValueError("give --step N or --costliest N, not both")
     if args.costliest is not None and args.costliest < 1:
         raise ValueError(f"--costliest must be at least 1, got {args.costliest}")
+    if args.answers and (args.step is not None or args.costliest is not None):
+        raise ValueError("--answers writes every reply of the run (a replay starts at the "
+                         "first question): leave out --step and --costliest")
     content = None if args.dump else SUMMARY_CONTENT
     recording = Recording(args.recording, content=content)
     report = summarise(recording, args.step, args.costliest)
+    if args.answers:
+        report["answers"] = {"file": args.answers, "lines": write_answer_file(
+            report["exchanges"], Path(args.answers), str(recording.path))}
     if args.dump:
         report["dumped"] = dump_step(recording, args.step, Path(args.dump))
     if args.json:
@@ -164,6 +176,10 @@ def print_report(report: dict) -> None:
     print_choices(report["choices"], report["choices_logged"], report.get("costliest"))
     for path in report.get("dumped", []):
         print(f"wrote {path}")
+    if "answers" in report:
+        answers = report["answers"]
+        print(f"wrote {answers['lines']} VLM replies to {answers['file']}: run the episode again "
+              f"with --vlm replay:{answers['file']}")
 
 
 def print_choices(chosen: list[dict], logged: bool = True, costliest: int | None = None) -> None:

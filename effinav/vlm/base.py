@@ -138,8 +138,15 @@ class VQAExchange:
     """One line per rejected attempt, each worth a WARN in the log."""
     candidate: int | None = None
     """The candidate area the exchange is about (module b), when the agent sets it."""
+    replies: list[dict] = field(default_factory=list)
+    """Every reply to this exchange's questions in the order asked, each attempt's answer and
+    summary: ``{"answer": text}``, or ``{"error": message}`` for a question that got none.
+    These are the lines of a replay file (``--vlm replay:FILE``), so a recorded run can be
+    asked again with the same answers, or with one of them changed (``effinav inspect
+    --answers``)."""
 
-    def add_cost(self, answer: VLMAnswer) -> None:
-        """Count the latency and transport retries of one more answer into this exchange."""
+    def add_answer(self, answer: VLMAnswer) -> None:
+        """Keep one more reply, and count its latency and transport retries."""
         self.latency_s += answer.latency_s
         self.retries += answer.retries
+        self.replies.append({"answer": answer.text} if answer.ok else {"error": answer.error})

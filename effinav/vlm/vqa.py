@@ -24,7 +24,7 @@ def ask_text(vlm: VLM, images: list[np.ndarray], prompt: str, module: str) -> VQ
     """One question, answer kept raw and unjudged (the detector parses its own ``bbox_2d``)."""
     exchange = VQAExchange(module, prompt, list(images))
     answer = vlm.ask(images, prompt)
-    exchange.add_cost(answer)
+    exchange.add_answer(answer)
     exchange.raw_answer, exchange.error = answer.text, answer.error
     if not answer.ok:
         exchange.accepted, exchange.reason = False, f"VLM failed: {answer.error}"
@@ -117,13 +117,13 @@ def _ask_and_summarise(
         if attempt > 1:
             exchange.retries += 1
         answer = vlm.ask(images, prompt)
-        exchange.add_cost(answer)
+        exchange.add_answer(answer)
         exchange.raw_answer = answer.text
         if answer.ok:
             summary_fields = {**fields, "answer": answer.text.strip(), "question": prompt}
             exchange.summary_prompt = render(summary_name, prompts_dir, **summary_fields)
             answer = vlm.ask([], exchange.summary_prompt)  # from here on: the summary
-            exchange.add_cost(answer)
+            exchange.add_answer(answer)
             exchange.summary_answer = answer.text
         if not answer.ok:
             # The backend already retried what was worth retrying: asking again only costs time.

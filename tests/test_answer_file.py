@@ -1,0 +1,80 @@
+"""``effinav inspect --answers``: a recording's VLM replies as a replay file that drives the
+same run again, step for step, or, with one answer changed, shows what that answer did.
+
+Real parts: the oracle stand-in and the replay backend through the CLI in the built-in
+simulator, the real logger, recordings read back with Rerun's reader, ``effinav compare``.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from app.answer_file import replay_lines
+from app.cli import main
+from app.commands.compare import compare
+from app.recording_reader import Recording, exchanges
+
+EPISODE = ["--env", "sim", "--agent", "effinav", "--goal", "bed", "--seed", "5"]
+"""A generated house where the first decision after the spin rejects the stand-in's pick."""
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    """(folder, the stand-in's recording, its replay file)."""
+    folder = tmp_path_factory.mktemp("answers")
+    original = folder / "oracle.rrd"
+    assert main(["run", *EPISODE, "--out", str(original)]) == 0
+    answers = folder / "answers.jsonl"
+    assert main(["inspect", str(original), "--answers", str(answers)]) == 0
+    return folder, original, answers
+
+
+def read_lines(path):
+    return [json.loads(line) for line in path.read_text().splitlines()]
+
+
+def test_the_file_holds_every_reply_in_the_order_asked(recorded):
+    _, original, answers = recorded
+    lines = read_lines(answers)
+    asked = exchanges(Recording(original))
+    assert asked and len(lines) == sum(len(x["replies"]) for x in asked)
+    assert [(line["step"], line["module"]) for line in lines[:2]] == \
+        [(asked[0]["step"], asked[0]["module"])] * 2  # the question, then its summary
+    assert lines[0]["answer"] == asked[0]["raw_answer"]
+    assert lines[1] == {"answer": asked[0]["summary_answer"], "step": asked[0]["step"],
+                        "module": asked[0]["module"], "reply": "2/2"}
+
+
+def test_replayed_unchanged_it_drives_the_same_run(recorded):
+    folder, original, answers = recorded
+    again = folder / "replayed.rrd"
+    assert main(["run", *EPISODE, "--vlm", f"replay:{answers}", "--out", str(again)]) == 0
+    summary = compare(Recording(original), Recording(again))
+    assert summary["first_divergence"] is None
+    assert summary["a"]["steps"] == summary["b"]["steps"]
+    assert summary["a"]["spl"] == summary["b"]["spl"]
+
+
+def test_one_answer_changed_parts_the_runs_at_its_step(recorded):
+    folder, original, answers = recorded
+    lines = read_lines(answers)
+    check = next(i for i, line in enumerate(lines) if line["module"] == "check")
+    assert lines[check + 1]["answer"] == "no"  # the stand-in turned its first pick down
+    lines[check]["answer"], lines[check + 1]["answer"] = "Yes, go there.", "yes"
+    changed = folder / "changed.jsonl"
+    changed.write_text("".join(json.dumps(line) + "\n" for line in lines))
+    other = folder / "changed.rrd"
+    assert main(["run", *EPISODE, "--vlm", f"replay:{changed}", "--out", str(other)]) == 0
+    divergence = compare(Recording(original), Recording(other))["first_divergence"]
+    assert divergence["step"] == lines[check]["step"] and divergence["what"] == "vlm"
+    assert [x["parsed"] for x in divergence["b"] if x["module"] == "check"] == [True]
+
+
+def test_it_writes_the_whole_run_or_nothing(recorded, capsys):
+    _, original, _ = recorded
+    assert main(["inspect", str(original), "--answers", "a.jsonl", "--step", "12"]) == 2
+    assert "--answers writes every reply of the run" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="recorded before effinav kept every VLM reply"):
+        replay_lines([{"step": 3, "module": "ego", "raw_answer": "2"}], "old.rrd")
