@@ -199,6 +199,35 @@ def test_a_segmenter_is_taken_where_the_vlm_detector_uses_it_and_refused_elsewhe
             "run's detector is none") in result.stderr
 
 
+def test_the_detectors_question_on_the_real_clip_is_recorded_and_replays_the_run(
+        recording, tmp_path):
+    """Real frames ground the goal through the VLM: the grounding question is in the
+    recording (vlm/detect, the frame as sent), and the replies written by inspect --answers
+    drive the same run over the clip (one capture) again."""
+    from app.commands.compare import compare
+    from app.recording_reader import Recording, exchanges, vlm_images
+
+    box = json.dumps([{"bbox_2d": [200, 150, 420, 380], "label": "teddy bear"}])
+    scripted = tmp_path / "scripted.jsonl"
+    scripted.write_text(json.dumps({"answer": box}) + "\n")
+    first = tmp_path / "first.rrd"
+    base = ["run", "--recording", str(recording), "--agent", "frontier", "--goal",
+            "teddy bear"]
+    result = effinav(*base, "--vlm", f"replay:{scripted}", "--out", str(first))
+    assert result.returncode == 0, result.stderr
+    (asked,) = [x for x in exchanges(Recording(first)) if x["module"] == "detect"]
+    assert asked["raw_answer"] == box and asked["reason"] == "1 box(es) read"
+    assert "teddy bear" in asked["prompt"]
+    assert [name for name, _ in vlm_images(Recording(first), asked["step"])] == ["detect_1"]
+    answers = tmp_path / "answers.jsonl"
+    assert effinav("inspect", str(first), "--answers", str(answers)).returncode == 0
+    assert [json.loads(line)["answer"] for line in answers.read_text().splitlines()] == [box]
+    again = tmp_path / "again.rrd"
+    result = effinav(*base, "--vlm", f"replay:{answers}", "--out", str(again))
+    assert result.returncode == 0, result.stderr
+    assert compare(Recording(first), Recording(again))["first_divergence"] is None
+
+
 def test_live_without_the_kinect_venv_is_one_line(monkeypatch, tmp_path):
     monkeypatch.setenv(kinect_bridge.KINECT_PYTHON_ENV, str(tmp_path / "no-python"))
     if kinect_bridge.pyk4a_in_process():
