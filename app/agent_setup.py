@@ -23,6 +23,10 @@ def add_agent_args(parser: argparse.ArgumentParser, default: str = "frontier") -
                                        "http://127.0.0.1:8000/v1 (key: EFFINAV_VLM_API_KEY)")
     vlm.add_argument("--vlm-model", help="model name (openai) or local folder (transformers)")
     vlm.add_argument("--vlm-timeout", type=positive_float, help="seconds per VLM request")
+    vlm.add_argument("--vlm-then", metavar="SPEC",
+                     help="with --vlm replay:FILE: the backend that answers once the file "
+                          "runs out (e.g. oracle; --vlm-url/--vlm-model/--vlm-timeout are "
+                          "then its own), to go on after a replayed run's changed answer")
     det = parser.add_argument_group("goal detection")
     det.add_argument("--detector", default="auto", choices=("auto", "gt", "vlm", "none"),
                      help="gt: the simulator's ground truth; vlm: Qwen2.5-VL grounding through "
@@ -114,13 +118,13 @@ def check_agent_args(args: argparse.Namespace, has_ground_truth: bool = True) ->
     The detector and ``--segmenter`` are checked too: ground truth on real frames, grounding
     through the oracle stand-in, or a segmenter unknown or given where no VLM detector uses
     it, is a ValueError (an evaluation made each of them an error line per episode)."""
-    from effinav.vlm.factory import OPTIONS, check_options
+    from effinav.vlm.factory import OPTIONS, backend_name, check_options
 
     _check_detector(detector_kind(args, has_ground_truth), has_ground_truth,
                     stand_in=_is_oracle(args))
     _check_segmenter(args, has_ground_truth)
     if not _asks_vlm(args, has_ground_truth):
-        given = [f"--vlm-{name}" for name in OPTIONS
+        given = [f"--vlm-{name}" for name in (*OPTIONS, "then")
                  if getattr(args, f"vlm_{name}", None) is not None]
         if getattr(args, "vlm", None) is not None:
             given.insert(0, f"--vlm {args.vlm}")
@@ -130,14 +134,16 @@ def check_agent_args(args: argparse.Namespace, has_ground_truth: bool = True) ->
                              "and --detector does not ground with it; use --agent effinav, "
                              "or --detector vlm")
         return
-    check_options(vlm_spec(args), getattr(args, "vlm_url", None),
+    _check_then(args, has_ground_truth)
+    check_options(answering_spec(args), getattr(args, "vlm_url", None),
                   getattr(args, "vlm_model", None), getattr(args, "vlm_timeout", None))
     _check_prompts(args, has_ground_truth)
-    if _backend(args) != "openai":
+    if backend_name(answering_spec(args)) != "openai":
         return  # building another backend to ask would load a local model twice
     from effinav.vlm.base import VLMError
 
     vlm = build_vlm(args)
+    vlm = getattr(vlm, "then", None) or vlm  # the server that answers after a replay
     try:
         vlm.check_server()
     except VLMError as exc:
@@ -198,11 +204,43 @@ def _is_oracle(args: argparse.Namespace) -> bool:
 
 
 def build_vlm(args: argparse.Namespace, room_lookup=None):
+    """The ``--vlm`` backend; with ``--vlm-then`` a replay that hands over to that backend,
+    which the ``--vlm-url/--vlm-model/--vlm-timeout`` options are for."""
     from effinav.vlm.factory import make_vlm
 
-    vlm = make_vlm(vlm_spec(args), url=getattr(args, "vlm_url", None),
-                   model=getattr(args, "vlm_model", None),
-                   timeout=getattr(args, "vlm_timeout", None))
-    if getattr(vlm, "is_stand_in", False) and room_lookup is not None:
-        vlm.room_lookup = room_lookup
+    options = {"url": getattr(args, "vlm_url", None), "model": getattr(args, "vlm_model", None),
+               "timeout": getattr(args, "vlm_timeout", None)}
+    then_spec = getattr(args, "vlm_then", None)
+    if then_spec:
+        answering = then = make_vlm(then_spec, **options)
+        vlm = make_vlm(vlm_spec(args), then=then)
+    else:
+        answering = vlm = make_vlm(vlm_spec(args), **options)
+    if getattr(answering, "is_stand_in", False) and room_lookup is not None:
+        answering.room_lookup = room_lookup
     return vlm
+
+
+def answering_spec(args: argparse.Namespace) -> str:
+    """The backend that reads the VLM options and answers live: ``--vlm-then`` when given
+    (the replay before it reads a file only), else ``--vlm``."""
+    return getattr(args, "vlm_then", None) or vlm_spec(args)
+
+
+def _check_then(args: argparse.Namespace, has_ground_truth: bool) -> None:
+    """``--vlm-then`` hands a replay over; with any other --vlm it would never be asked, and
+    the stand-in cannot take over on real frames, which carry no ground truth."""
+    then_spec = getattr(args, "vlm_then", None)
+    if then_spec is None:
+        return
+    from effinav.vlm.factory import backend_name
+
+    if _backend(args) != "replay":
+        raise ValueError(f"--vlm-then {then_spec} takes over from --vlm replay:FILE when the "
+                         f"file runs out; --vlm {vlm_spec(args)} never runs out")
+    if backend_name(then_spec) == "replay":
+        raise ValueError("--vlm-then: a replay cannot hand over to another replay; join the "
+                         "two files into one")
+    if backend_name(then_spec) == "oracle" and not has_ground_truth:
+        raise ValueError("--vlm-then oracle answers from simulator ground truth, which real "
+                         "frames do not have: hand over to a real VLM (openai, transformers)")

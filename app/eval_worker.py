@@ -40,6 +40,8 @@ class EvalOptions:
     """``--detector``: auto (ground truth in the simulator), gt, vlm or none."""
     segmenter: str | None = None
     """``--segmenter`` of the VLM detector (None: its default)."""
+    vlm_then: str | None = None
+    """``--vlm-then``: the backend a replay hands over to."""
     houses: str | None = None
     assets: str | None = None
     record: str = "none"
@@ -141,4 +143,5 @@ def _agent_args(episode: ObjectNavEpisode, options: EvalOptions) -> argparse.Nam
     return argparse.Namespace(agent=options.agent, seed=zlib.crc32(key.encode()),
                               vlm=options.vlm, vlm_url=options.vlm_url,
                               vlm_model=options.vlm_model, vlm_timeout=options.vlm_timeout,
-                              detector=options.detector, segmenter=options.segmenter)
+                              detector=options.detector, segmenter=options.segmenter,
+                              vlm_then=options.vlm_then)

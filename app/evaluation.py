@@ -55,7 +55,8 @@ def describe_run(run: EvalRun) -> dict:
         "agent": o.agent, "vlm": vlm, "vlm_stand_in": backend in STAND_IN_VLMS,
         "vlm_note": STAND_IN_VLMS.get(backend), "vlm_url": o.vlm_url if vlm else None,
         "vlm_model": o.vlm_model if vlm else None, "seed": o.seed,
-        "detector": o.detector, "segmenter": o.segmenter,
+        "vlm_then": o.vlm_then if vlm else None, "detector": o.detector,
+        "segmenter": o.segmenter,
         "episodes_file": run.episodes_file, "max_steps": o.config.episode.max_steps,
         "config": json.loads(json.dumps(to_dict(o.config))),
     }

@@ -57,19 +57,44 @@ def test_replayed_unchanged_it_drives_the_same_run(recorded):
     assert summary["a"]["spl"] == summary["b"]["spl"]
 
 
+def write_lines(path, lines):
+    path.write_text("".join(json.dumps(line) + "\n" for line in lines))
+    return path
+
+
 def test_one_answer_changed_parts_the_runs_at_its_step(recorded):
+    """The workflow: change module b's verdict, cut the file after it, and let the stand-in
+    that made the recording answer every question after the change."""
     folder, original, answers = recorded
     lines = read_lines(answers)
     check = next(i for i, line in enumerate(lines) if line["module"] == "check")
     assert lines[check + 1]["answer"] == "no"  # the stand-in turned its first pick down
     lines[check]["answer"], lines[check + 1]["answer"] = "Yes, go there.", "yes"
-    changed = folder / "changed.jsonl"
-    changed.write_text("".join(json.dumps(line) + "\n" for line in lines))
+    changed = write_lines(folder / "changed.jsonl", lines[:check + 2])
     other = folder / "changed.rrd"
-    assert main(["run", *EPISODE, "--vlm", f"replay:{changed}", "--out", str(other)]) == 0
+    assert main(["run", *EPISODE, "--vlm", f"replay:{changed}", "--vlm-then", "oracle",
+                 "--out", str(other)]) == 0
     divergence = compare(Recording(original), Recording(other))["first_divergence"]
     assert divergence["step"] == lines[check]["step"] and divergence["what"] == "vlm"
     assert [x["parsed"] for x in divergence["b"] if x["module"] == "check"] == [True]
+
+
+def test_the_stand_in_takes_over_where_the_lines_end_as_if_it_had_answered_all(recorded):
+    """Cut after the first exchange, unchanged: handed over to the stand-in, the run is the
+    recorded one again (the stand-in saw every question's situation, the replayed ones too);
+    without a backend to hand over to, the next question fails and the runs part there."""
+    folder, original, answers = recorded
+    first = read_lines(answers)[:2]
+    assert first[1]["reply"] == "2/2"  # a whole exchange: the question and its summary
+    cut = write_lines(folder / "cut.jsonl", first)
+    handed = folder / "handed.rrd"
+    assert main(["run", *EPISODE, "--vlm", f"replay:{cut}", "--vlm-then", "oracle",
+                 "--out", str(handed)]) == 0
+    assert compare(Recording(original), Recording(handed))["first_divergence"] is None
+    alone = folder / "alone.rrd"
+    assert main(["run", *EPISODE, "--vlm", f"replay:{cut}", "--out", str(alone)]) == 0
+    assert compare(Recording(original), Recording(alone))["first_divergence"]["step"] == \
+        first[0]["step"]
 
 
 def test_it_writes_the_whole_run_or_nothing(recorded, capsys):

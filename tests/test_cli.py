@@ -272,6 +272,14 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
      "--vlm-url: --vlm oracle does not read it; it is for --vlm openai"),  # ran the oracle
     (["run", "--agent", "effinav", "--vlm", "oracle", "--vlm-model", "qwen", "--max-steps", "2"],
      "--vlm-model: --vlm oracle does not read it; it is for --vlm openai or --vlm transformers"),
+    (["run", "--agent", "effinav", "--vlm-then", "oracle", "--max-steps", "2"],
+     "--vlm-then oracle takes over from --vlm replay:file when the file runs out; --vlm oracle "
+     "never runs out"),
+    (["run", "--agent", "effinav", "--vlm", "replay:README.md", "--vlm-then", "replay:x",
+      "--max-steps", "2"],
+     "--vlm-then: a replay cannot hand over to another replay"),
+    (["run", "--vlm-then", "oracle", "--max-steps", "2"],  # the frontier agent asks no VLM
+     "--vlm-then is never asked: the frontier agent makes no vlm decisions"),
     (["run", "--agent", "effinav", "--vlm", "oracle:0.2:x", "--max-steps", "2"],
      "--vlm oracle:0.2:x: the text after the second colon is the seed of the errors"),
     (["run", "--agent", "effinav", "--vlm", "oracle:0:3", "--max-steps", "2"],  # draws nothing

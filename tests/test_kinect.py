@@ -179,6 +179,12 @@ def test_run_kinect_playback_refuses_the_oracle_for_decisions(recording, tmp_pat
                      "--agent", "effinav", "--vlm", "oracle", "--no-save", "--json")
     assert result.returncode == 2
     assert "ground truth" in result.stderr and "--vlm openai" in result.stderr
+    answers = tmp_path / "answers.jsonl"
+    answers.write_text('{"answer": "[]"}\n')
+    result = effinav("run", "--recording", str(recording), "--agent", "effinav", "--vlm",
+                     f"replay:{answers}", "--vlm-then", "oracle", "--no-save")
+    assert result.returncode == 2  # nor may it take over from a replay
+    assert "--vlm-then oracle answers from simulator ground truth" in result.stderr
 
 
 def test_a_segmenter_is_taken_where_the_vlm_detector_uses_it_and_refused_elsewhere(

@@ -81,3 +81,13 @@ def test_an_error_line_fails_the_question_again(tmp_path):
     exchange = ask_choice(ReplayVLM(path), [IMAGE], "bed", 3)
     assert exchange.accepted is False and exchange.error == "timed out (gave up after 3 attempt(s))"
     assert exchange.replies == [{"error": "timed out (gave up after 3 attempt(s))"}]
+
+
+def test_a_backend_to_hand_over_to_answers_once_the_lines_run_out(tmp_path):
+    from effinav.vlm.vqa import TemplateProbe
+
+    path = write_lines(tmp_path / "a.jsonl", ['{"answer": "2"}'])
+    vlm = ReplayVLM(path, then=TemplateProbe())
+    assert vlm.ask([], "q").text == "2"
+    assert [vlm.ask([], "q").text for _ in range(3)] == ["1"] * 3  # the probe's answer
+    assert "then=" in repr(vlm) and not hasattr(vlm, "observe")  # the probe observes nothing

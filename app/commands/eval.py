@@ -49,7 +49,8 @@ def register(sub) -> None:
 
 
 RUN_FLAGS = ("episodes", "out", "workers", "resume", "houses", "assets", "limit", "max_steps",
-             "seed", "ray", "vlm", "vlm_url", "vlm_model", "vlm_timeout", "segmenter", "config")
+             "seed", "ray", "vlm", "vlm_url", "vlm_model", "vlm_timeout", "vlm_then", "segmenter",
+             "config")
 """The flags of a run to make, which ``--compare`` (of two finished runs) never reads."""
 
 
@@ -90,7 +91,8 @@ def main(args) -> int:
     options = EvalOptions(
         agent=args.agent, vlm=vlm_spec(args), vlm_url=args.vlm_url, vlm_model=args.vlm_model,
         vlm_timeout=args.vlm_timeout, seed=args.seed or 0, config=config,
-        detector=args.detector, segmenter=args.segmenter, houses=args.houses,
+        detector=args.detector, segmenter=args.segmenter, vlm_then=args.vlm_then,
+        houses=args.houses,
         assets=args.assets, record=args.record, recordings_dir=str(out / "recordings"),
         run_name=args.agent,
     )

@@ -14,9 +14,10 @@ from typing import Any
 from effinav.config import to_dict
 from effinav.settings import RunConfig
 
-SAME_RUN_KEYS = ("agent", "vlm", "vlm_model", "seed", "detector", "segmenter", "episodes_file")
+SAME_RUN_KEYS = ("agent", "vlm", "vlm_model", "vlm_then", "seed", "detector", "segmenter",
+                 "episodes_file")
 """The keys of run.json, besides ``config``, that make a run what it is."""
-ADDED_RUN_KEYS = {"detector": "auto", "segmenter": None}
+ADDED_RUN_KEYS = {"vlm_then": None, "detector": "auto", "segmenter": None}
 """Keys of run.json added since runs were first written, with the value an older run had (its
 detector was always the default), so an older run still resumes."""
 

@@ -117,6 +117,8 @@ def _build_transformers(arg, url, model, timeout, **kw) -> VLM:
 
 
 def _build_replay(arg, url, model, timeout, **kw) -> VLM:
+    """``--vlm replay:FILE``; ``then`` in ``kw`` is the backend that takes over when the
+    file runs out (``--vlm-then``)."""
     if not arg:
         raise ValueError("--vlm replay needs the answers file: --vlm replay:FILE.jsonl")
     if not Path(arg).is_file():

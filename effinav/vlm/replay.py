@@ -6,7 +6,9 @@ which question the line is meant for, are ignored, and blank lines are skipped. 
 whatever it is, takes the next line, so a module-a decision (question + summary) takes two.
 ``effinav inspect REC --answers FILE`` writes such a file from a recording. When the lines run
 out every further answer carries an error, and the agent falls back to frontier exploration
-exactly as it would with a dead server.
+exactly as it would with a dead server; or, given a backend to hand over to (``then``), that
+backend answers every further question, so a recorded run with one answer changed goes on with
+the same decision maker after the change.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from effinav.jsonlines import json_lines
-from effinav.vlm.base import VLM, VLMError
+from effinav.vlm.base import VLM, VLMAnswer, VLMError
 
 
 def read_replay_file(path: str | Path) -> list[dict]:
@@ -43,16 +45,28 @@ class ReplayVLM(VLM):
 
     name = "replay"
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, then: VLM | None = None) -> None:
         super().__init__(timeout_s=None, max_retries=0)
         self.path = Path(path)
         self.replies = read_replay_file(self.path)
         self.used = 0
         """How many lines have been handed out."""
+        self.then = then
+        """The backend that answers once the lines run out (None: each question then fails)."""
+        if then is not None and hasattr(then, "observe"):
+            # The stand-in reads each question's ground truth through observe(); it must see
+            # every one, the replayed ones too, to know the situation when it takes over.
+            self.observe = then.observe
 
     def __repr__(self) -> str:
         used = f"{self.used}/{len(self.replies)}"
-        return f"{type(self).__name__}(path={str(self.path)!r}, used={used})"
+        then = f", then={self.then!r}" if self.then is not None else ""
+        return f"{type(self).__name__}(path={str(self.path)!r}, used={used}{then})"
+
+    def ask(self, images: list[np.ndarray], prompt: str) -> VLMAnswer:
+        if self.then is not None and self.used >= len(self.replies):
+            return self.then.ask(images, prompt)
+        return super().ask(images, prompt)
 
     def _answer(self, images: list[np.ndarray], prompt: str) -> str:
         if self.used >= len(self.replies):
