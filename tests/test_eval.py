@@ -475,3 +475,24 @@ def test_report_and_plots_cope_with_all_successes_or_none(success, tmp_path):
     assert "| **Avg** |" in render_report(summary)
     for path in write_plots(summary, tmp_path):
         assert path.read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.slow
+def test_a_replay_hands_over_in_every_episode(tmp_path):
+    """--vlm-then reaches the workers: an empty replay handed over to the stand-in is the
+    stand-in's run (without it every question would fail and the agent fall back)."""
+    episodes = tmp_path / "far.json.gz"
+    write_episodes(episodes, make_episodes()[2:3])  # far: the agent must decide
+    empty = tmp_path / "none.jsonl"
+    empty.write_text("")
+    runs = {}
+    for name, flags in (("oracle", ["--vlm", "oracle"]),
+                        ("handed", ["--vlm", f"replay:{empty}", "--vlm-then", "oracle"])):
+        out = tmp_path / name
+        assert cli_main(["eval", "--episodes", str(episodes), "--agent", "effinav", *flags,
+                         "--workers", "1", "--max-steps", "150", "--out", str(out)]) == 0
+        runs[name] = lines_of(out)[0]
+    assert json.loads((tmp_path / "handed" / "run.json").read_text())["vlm_then"] == "oracle"
+    assert runs["oracle"]["vlm_calls"] > 0
+    for key in ("spl", "steps", "vlm_calls", "path_length"):
+        assert runs["handed"][key] == runs["oracle"][key], key
