@@ -26,7 +26,7 @@ def answers_file(tmp_path):
     return path
 
 
-def test_the_detectors_questions_are_recorded_in_the_order_asked(tmp_path):
+def test_the_detectors_questions_are_recorded_in_the_order_asked(tmp_path, capsys):
     out = tmp_path / "detect.rrd"
     assert main(["run", "--env", "sim", "--agent", "frontier", "--detector", "vlm", "--vlm",
                  f"replay:{answers_file(tmp_path)}", "--goal", "bed", "--seed", "3",
@@ -41,6 +41,10 @@ def test_the_detectors_questions_are_recorded_in_the_order_asked(tmp_path):
                for e in events(recording))
     names = [name for name, _ in vlm_images(recording, asked[0]["step"])]
     assert names == ["detect_1"]  # the frame exactly as sent
+    capsys.readouterr()
+    assert main(["inspect", str(out)]) == 0
+    listed = capsys.readouterr().out
+    assert "detect 0 box(es) read" in listed and "I cannot see a bed here" in listed
 
 
 def test_an_effinav_agent_counts_its_grounding_questions(tmp_path):

@@ -164,8 +164,10 @@ def print_report(report: dict) -> None:
     print(f"VLM exchanges: {len(report['exchanges'])}")
     for e in report["exchanges"]:
         answer = " ".join(str(e.get("raw_answer") or e.get("error") or "").split())
-        print(f"  step {e['step']:4d} {e['module']:6s} parsed={e.get('parsed')!r:6s} "
-              f"accepted={e.get('accepted')!s:5s} retries={e.get('retries', 0)} "
+        # A grounding answer is not judged here (accepted None): what it gave is its boxes.
+        verdict = (f"{e.get('reason') or 'no answer':26s}" if e["module"] == "detect" else
+                   f"parsed={e.get('parsed')!r:6s} accepted={e.get('accepted')!s:5s}")
+        print(f"  step {e['step']:4d} {e['module']:6s} {verdict} retries={e.get('retries', 0)} "
               f"{float(e.get('latency_s') or 0.0):6.2f}s  {answer[:60]}")
     print(f"anomalies and events: {len(report['anomalies'])}")
     for a in report["anomalies"]:
