@@ -13,6 +13,7 @@ import json
 
 from app.agent_setup import build_agent
 from app.cli import main
+from app.commands.compare import compare
 from app.recording_reader import Recording, events, exchanges, vlm_images
 from effinav.settings import RunConfig
 
@@ -69,3 +70,20 @@ def test_the_agent_and_its_detector_ask_one_vlm(tmp_path):
                               segmenter=None, seed=None)
     agent = build_agent(args, RunConfig(), has_ground_truth=False)
     assert agent.detector.vlm is agent.vlm
+
+
+def test_runs_whose_detector_answered_otherwise_part_at_that_step(tmp_path):
+    """A grounding answer parses to no value, so compare tells two of them apart by the
+    answer itself (the boxes)."""
+    runs = []
+    for name, answers in (("a", ANSWERS), ("b", ANSWERS[:2] + ["no idea"] + ANSWERS[3:])):
+        path = tmp_path / f"{name}.jsonl"
+        path.write_text("".join(json.dumps({"answer": a}) + "\n" for a in answers))
+        out = tmp_path / f"{name}.rrd"
+        assert main(["run", "--env", "sim", "--agent", "frontier", "--detector", "vlm",
+                     "--vlm", f"replay:{path}", "--goal", "bed", "--seed", "3",
+                     "--max-steps", "4", "--out", str(out)]) == 0
+        runs.append(Recording(out))
+    divergence = compare(*runs)["first_divergence"]
+    assert divergence["what"] == "vlm" and divergence["step"] == 2
+    assert divergence["b"] == [{"module": "detect", "answer": "no idea"}]

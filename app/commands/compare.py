@@ -106,7 +106,8 @@ come first, since two runs that offer different regions can still ask and choose
 
 def decisions(recording: Recording) -> dict[int, dict]:
     """step -> what was decided there: the regions not offered to the VLM (region, why, view),
-    each VLM exchange's verdict and the action."""
+    each VLM exchange's verdict (a grounding question's: its answer, the boxes) and the
+    action."""
     found: dict[int, dict] = {step: {"action": action}
                               for step, action in actions(recording).items()}
     for left_out in not_offered(recording):
@@ -115,6 +116,8 @@ def decisions(recording: Recording) -> dict[int, dict]:
     for exchange in exchanges(recording):
         verdict = {"module": exchange["module"], "parsed": exchange.get("parsed"),
                    "accepted": exchange.get("accepted")}
+        if exchange["module"] == "detect":  # parsed nothing: what it decided is its boxes
+            verdict = {"module": "detect", "answer": exchange.get("raw_answer")}
         found.setdefault(exchange["step"], {}).setdefault("vlm", []).append(verdict)
     return found
 
