@@ -317,3 +317,25 @@ def test_the_cli_check_records_the_served_model(server):
                               vlm_timeout=None, detector="auto")
     check_agent_args(args)
     assert args.vlm_model == "served-model"
+
+
+def test_a_replay_hands_over_to_the_server(server, tmp_path):
+    """``--vlm replay:FILE --vlm-then openai --vlm-url URL``: the options are the server's,
+    it is checked before the run, and it answers once the file runs out."""
+    import argparse
+
+    from app.agent_setup import build_vlm, check_agent_args
+
+    answers = tmp_path / "answers.jsonl"
+    answers.write_text('{"answer": "2"}\n')
+    server.replies = [(200, json.dumps({"data": [{"id": "served-model"}]}).encode(), 0.0),
+                      (200, completion("3"), 0.0)]
+    args = argparse.Namespace(agent="effinav", vlm=f"replay:{answers}", vlm_then="openai",
+                              vlm_url=server.url, vlm_model=None, vlm_timeout=None,
+                              detector="auto")
+    check_agent_args(args)
+    assert args.vlm_model == "served-model"
+    vlm = build_vlm(args)
+    assert [vlm.ask([], "q").text, vlm.ask([], "q").text] == ["2", "3"]
+    assert [r["path"] for r in server.requests] == ["/v1/models", "/v1/chat/completions"]
+    assert server.requests[1]["json"]["model"] == "served-model"
