@@ -50,7 +50,9 @@ def describe_run(run: EvalRun) -> dict:
     """run.json: what was run, including the resolved config; the oracle is labelled."""
     o = run.options
     vlm = o.vlm if o.agent == "effinav" else None
-    backend = backend_name(vlm) if vlm else None
+    # A replay handing over to the stand-in is labelled by the stand-in, which answers there.
+    answering = (o.vlm_then or vlm) if vlm else None
+    backend = backend_name(answering) if answering else None
     return {
         "agent": o.agent, "vlm": vlm, "vlm_stand_in": backend in STAND_IN_VLMS,
         "vlm_note": STAND_IN_VLMS.get(backend), "vlm_url": o.vlm_url if vlm else None,

@@ -492,7 +492,8 @@ def test_a_replay_hands_over_in_every_episode(tmp_path):
         assert cli_main(["eval", "--episodes", str(episodes), "--agent", "effinav", *flags,
                          "--workers", "1", "--max-steps", "150", "--out", str(out)]) == 0
         runs[name] = lines_of(out)[0]
-    assert json.loads((tmp_path / "handed" / "run.json").read_text())["vlm_then"] == "oracle"
+    handed = json.loads((tmp_path / "handed" / "run.json").read_text())
+    assert handed["vlm_then"] == "oracle" and handed["vlm_stand_in"] is True
     assert runs["oracle"]["vlm_calls"] > 0
     for key in ("spl", "steps", "vlm_calls", "path_length"):
         assert runs["handed"][key] == runs["oracle"][key], key
