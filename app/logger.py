@@ -409,8 +409,9 @@ def exchange_record(ex) -> dict:
 
 def step_events(trace: StepTrace | None, observation: Observation) -> list[Event]:
     """The agent's events plus the anomalies the logger can see for itself: every rejected
-    VLM answer (unparseable_answer), a VLM failure (vlm_error) and a blocked move (collision),
-    each only when the agent did not already report that kind this step."""
+    VLM answer (unparseable_answer), a VLM failure (vlm_error; grounding_error for the
+    detector's question) and a blocked move (collision), each only when the agent did not
+    already report that kind this step."""
     events = list(trace.events) if trace is not None else []
     reported = {event.kind for event in events}
     for ex in trace.exchanges if trace is not None else []:
@@ -418,8 +419,9 @@ def step_events(trace: StepTrace | None, observation: Observation) -> list[Event
         if "unparseable_answer" not in reported:
             events += [Event("unparseable_answer", f"vlm {module}: {line}")
                        for line in getattr(ex, "anomalies", None) or []]
-        if getattr(ex, "error", None) and "vlm_error" not in reported:
-            events.append(Event("vlm_error", f"vlm {module}: {ex.error}"))
+        error_kind = "grounding_error" if module == "detect" else "vlm_error"
+        if getattr(ex, "error", None) and error_kind not in reported:
+            events.append(Event(error_kind, f"vlm {module}: {ex.error}"))
     if observation.collided and "collision" not in reported:
         events.append(Event("collision", "the last move was blocked"))
     return events

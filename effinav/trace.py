@@ -17,6 +17,7 @@ from effinav.grid import GridSpec
 EVENT_KINDS = (
     "unparseable_answer",
     "vlm_error",
+    "grounding_error",
     "all_rejected",
     "frontier_fallback",
     "detector_fired",

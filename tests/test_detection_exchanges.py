@@ -87,3 +87,28 @@ def test_runs_whose_detector_answered_otherwise_part_at_that_step(tmp_path):
     divergence = compare(*runs)["first_divergence"]
     assert divergence["what"] == "vlm" and divergence["step"] == 2
     assert divergence["b"] == [{"module": "detect", "answer": "no idea"}]
+
+
+def test_grounding_questions_with_no_answer_are_counted_apart(tmp_path):
+    """A grounding question that gets no answer leaves the detector blind at that step (no
+    decision falls back), so it is a grounding_error, counted on its own line."""
+    from effinav.episodes import write_episodes
+    from tests.test_eval import lines_of, make_episodes
+
+    episodes = tmp_path / "one.json.gz"
+    write_episodes(episodes, make_episodes()[:1])
+    short = tmp_path / "short.jsonl"
+    short.write_text('{"answer": "[]"}\n{"answer": "[]"}\n')  # runs out after two
+    out = tmp_path / "run"
+    assert main(["eval", "--episodes", str(episodes), "--agent", "frontier", "--detector", "vlm",
+                 "--vlm", f"replay:{short}", "--workers", "1", "--max-steps", "4",
+                 "--record", "all", "--out", str(out)]) == 0
+    (line,) = lines_of(out)
+    assert line["evidence"]["grounding_errors"] == 2 and line["evidence"]["vlm_errors"] == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["episodes_with_grounding_errors"] == 1
+    assert summary["episodes_with_vlm_errors"] == 0
+    assert "1 episode(s) had grounding questions with no answer" in \
+        (out / "report.md").read_text()
+    kinds = [e["kind"] for e in events(Recording(line["recording"]))]
+    assert kinds.count("grounding_error") == 2 and "vlm_error" not in kinds

@@ -95,6 +95,9 @@ class EpisodeEvidence:
     """VLM questions that got no answer at all (server down, timeouts after retries): the
     agent fell back to the nearest frontier, so many of them mean the run did not measure
     the VLM."""
+    grounding_errors: int = 0
+    """The VLM detector's questions that got no answer at all: the detector saw nothing at
+    those steps, so many of them mean the run did not measure the VLM's grounding."""
 
     @property
     def mismatched(self) -> list[str]:
@@ -151,6 +154,8 @@ class EvidenceCollector:
         ev.collision_events += kinds.count("collision")
         ev.bumps_forgotten += kinds.count("bumps_forgotten")
         ev.vlm_errors += kinds.count("vlm_error")
+        ev.grounding_errors += sum(1 for x in trace.exchanges
+                                   if getattr(x, "module", None) == "detect" and x.error)
         ev.fallbacks += kinds.count("frontier_fallback")
         if any(d.true_category in (None, d.label) for d in trace.detections):
             ev.goal_detected_steps += 1

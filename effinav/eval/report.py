@@ -53,6 +53,9 @@ def render_report(summary: dict) -> str:
     if s.get("episodes_with_vlm_errors"):
         out.append(f"* **{s['episodes_with_vlm_errors']} episode(s) had VLM questions with no "
                    "answer** (the agent fell back to the nearest frontier there)")
+    if s.get("episodes_with_grounding_errors"):
+        out.append(f"* **{s['episodes_with_grounding_errors']} episode(s) had grounding "
+                   "questions with no answer** (the VLM detector saw nothing there)")
     out += ["", "## Overall", "", "SR, SPL and EoS in percent (EoS = SPL / SR).", ""]
     out += table(["Method", "episodes", "SR↑", "SPL↑", "EoS↑"],
                  [[method_name(s), s["episodes"], pct(s["SR"]), pct(s["SPL"]), pct(s["EoS"])]])

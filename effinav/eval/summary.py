@@ -74,6 +74,8 @@ def summarize_run(lines: list[dict], run: dict) -> dict:
         "vlm_calls_per_episode": statistics.median(calls) if calls else None,
         "episodes_with_vlm_errors": sum(
             1 for line in lines if (line.get("evidence") or {}).get("vlm_errors")),
+        "episodes_with_grounding_errors": sum(
+            1 for line in lines if (line.get("evidence") or {}).get("grounding_errors")),
         "path_split": split.as_json() if (split := path_split(lines)) else None,
         "choice_totals": totals.as_json() if (totals := choice_totals(lines)) else None,
         "costliest_decisions": [d.as_json() for d in costliest_decisions(lines)],
