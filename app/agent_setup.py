@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from app.commands.common import positive_float
+from app.commands.common import given_seed, positive_float
 from effinav.agents.base import Agent
 from effinav.perception.gt_detector import GroundTruthDetector
 from effinav.settings import RunConfig
@@ -45,7 +45,7 @@ def build_agent(args: argparse.Namespace, config: RunConfig, room_lookup=None,
     if args.agent == "random":
         from effinav.agents.random_agent import RandomAgent
 
-        return RandomAgent(seed=getattr(args, "seed", None) or 0)
+        return RandomAgent(seed=given_seed(args))
     if args.agent == "effinav" and not has_ground_truth and _is_oracle(args):
         raise ValueError(
             "--vlm oracle answers from simulator ground truth, which real frames do not have: "
@@ -212,8 +212,8 @@ def build_vlm(args: argparse.Namespace, room_lookup=None):
                "timeout": getattr(args, "vlm_timeout", None)}
     then_spec = getattr(args, "vlm_then", None)
     if then_spec:
-        answering = then = make_vlm(then_spec, **options)
-        vlm = make_vlm(vlm_spec(args), then=then)
+        answering = make_vlm(then_spec, **options)
+        vlm = make_vlm(vlm_spec(args), then=answering)
     else:
         answering = vlm = make_vlm(vlm_spec(args), **options)
     if getattr(answering, "is_stand_in", False) and room_lookup is not None:

@@ -18,6 +18,7 @@ from app.commands.common import (
     DEFAULT_CAMERA_HEIGHT,
     comma_names,
     given_goal,
+    given_seed,
     int_at_least,
     int_from_to,
     positive_float,
@@ -106,7 +107,7 @@ def build_episode(args: argparse.Namespace, config: RunConfig) -> EpisodeSetup:
     goals = _goals(args)
     goal = goals[0]
     house, scene_id = _house_for(args, goals, env)
-    made = make_episodes([(scene_id, house)], per_house=1, seed=house_seed(args),
+    made = make_episodes([(scene_id, house)], per_house=1, seed=given_seed(args),
                          categories=[goal], success_distance=config.episode.success_distance,
                          resolution=config.sim.nav_resolution,
                          body_radius=config.sim.body_radius)
@@ -206,13 +207,6 @@ def chosen_env(args: argparse.Namespace) -> str:
     return env
 
 
-def house_seed(args: argparse.Namespace) -> int:
-    """``--seed``, 0 when not given (the default is None so that a seed given where nothing
-    is drawn can be refused)."""
-    seed = getattr(args, "seed", None)
-    return 0 if seed is None else seed
-
-
 def _house_for(args: argparse.Namespace, goals: list[str], env: str) -> tuple[House, str]:
     if env == "procthor":
         if not args.houses or not args.assets:
@@ -228,7 +222,7 @@ def _house_for(args: argparse.Namespace, goals: list[str], env: str) -> tuple[Ho
         return house, procthor_scene_id(args.houses, index)
     from effinav.sim.procedural import generate_house
 
-    seed = house_seed(args)
+    seed = given_seed(args)
     house = generate_house(seed, num_rooms=args.rooms, required_categories=tuple(goals))
     return house, generated_scene_id(seed)
 

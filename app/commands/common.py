@@ -28,6 +28,13 @@ def recording_text(path: str | None) -> str:
     return f"recording {path}" if path else "no recording file"
 
 
+def given_seed(args: argparse.Namespace) -> int:
+    """``--seed``, 0 when not given. Its default is None so that a seed given where nothing
+    is drawn (a stored episode, a Kinect clip, a non-random agent in eval) can be refused."""
+    seed = getattr(args, "seed", None)
+    return 0 if seed is None else seed
+
+
 def rounded(value: float | None, digits: int) -> str:
     """A number as people read it in a closing line (SPL 0.153, not 0.15314534224043494);
     ``none`` for a value not known. ``--json`` output keeps the full values."""

@@ -12,7 +12,13 @@ import os
 from pathlib import Path
 
 from app.agent_setup import add_agent_args, check_agent_args, vlm_spec
-from app.commands.common import add_config_args, add_parser, int_at_least, resolve_run_config
+from app.commands.common import (
+    add_config_args,
+    add_parser,
+    given_seed,
+    int_at_least,
+    resolve_run_config,
+)
 from app.eval_worker import RECORD_MODES, EvalOptions
 
 
@@ -90,7 +96,7 @@ def main(args) -> int:
     out = Path(args.out)
     options = EvalOptions(
         agent=args.agent, vlm=vlm_spec(args), vlm_url=args.vlm_url, vlm_model=args.vlm_model,
-        vlm_timeout=args.vlm_timeout, seed=args.seed or 0, config=config,
+        vlm_timeout=args.vlm_timeout, seed=given_seed(args), config=config,
         detector=args.detector, segmenter=args.segmenter, vlm_then=args.vlm_then,
         houses=args.houses,
         assets=args.assets, record=args.record, recordings_dir=str(out / "recordings"),

@@ -58,7 +58,7 @@ def _differences(a, b, prefix: str = "") -> list[str]:
 
 
 def _at(config, dotted: str):
-    """The value at a dotted key (None where either dict lacks it; the whole for ``(all)``)."""
+    """The value at a dotted key (None where the dict lacks it; the whole for ``(all)``)."""
     if dotted == "(all)":
         return config
     for part in dotted.split("."):
