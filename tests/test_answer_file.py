@@ -97,6 +97,22 @@ def test_the_stand_in_takes_over_where_the_lines_end_as_if_it_had_answered_all(r
         first[0]["step"]
 
 
+def test_a_stand_in_that_errs_takes_over_with_the_errors_of_the_recorded_run(tmp_path):
+    """At an error rate the stand-in's errors are keyed on each question's number: the
+    replayed questions count, so cut unchanged the run is the recorded one again (drawn
+    anew, this house's run parted at its first decision)."""
+    erring = [*EPISODE, "--vlm-then", "oracle:0.4"]
+    original = tmp_path / "erring.rrd"
+    assert main(["run", *EPISODE, "--vlm", "oracle:0.4", "--out", str(original)]) == 0
+    answers = tmp_path / "erring.jsonl"
+    assert main(["inspect", str(original), "--answers", str(answers)]) == 0
+    cut = write_lines(tmp_path / "cut.jsonl", read_lines(answers)[:2])
+    handed = tmp_path / "handed.rrd"
+    assert main(["run", *erring, "--vlm", f"replay:{cut}", "--out", str(handed)]) == 0
+    assert len(exchanges(Recording(handed))) > 1  # the stand-in answered after the cut
+    assert compare(Recording(original), Recording(handed))["first_divergence"] is None
+
+
 def test_it_writes_the_whole_run_or_nothing(recorded, capsys):
     _, original, _ = recorded
     assert main(["inspect", str(original), "--answers", "a.jsonl", "--step", "12"]) == 2

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 
 import numpy as np
@@ -122,6 +123,25 @@ def test_the_seed_draws_another_set_of_errors_at_the_same_rate(scene):
     assert errors(3) == errors(3)
     assert errors(3) != errors(0)
     assert 8 <= sum(errors(3)) <= 32
+
+
+def test_replayed_questions_count_so_a_hand_over_errs_where_the_recorded_run_did(scene, tmp_path):
+    """``--vlm replay:FILE --vlm-then oracle:RATE``: the stand-in's errors are keyed on the
+    question's number, so a question answered from the file must count as asked, or the
+    stand-in would err at other questions than the run the file was cut from."""
+    from effinav.vlm.replay import ReplayVLM
+
+    context, image, _ = scene
+    recorded = OracleVLM(error_rate=0.5, seed=0)
+    first = [ask_ego(recorded, context, image) for _ in range(12)]
+    replies = [reply for exchange in first[:4] for reply in exchange.replies]
+    path = tmp_path / "cut.jsonl"
+    path.write_text("".join(json.dumps(reply) + "\n" for reply in replies))
+    handed = ReplayVLM(path, then=OracleVLM(error_rate=0.5, seed=0))
+    handed.observe(context)
+    again = [ask_ego(handed, context, image) for _ in range(12)]
+    assert [x.parsed for x in again] == [x.parsed for x in first]
+    assert len({x.parsed for x in first[4:]}) == 2  # errors and right picks after the cut
 
 
 def test_global_check_accepts_new_space_and_rejects_explored_space(scene):

@@ -73,6 +73,12 @@ class VLM(abc.ABC):
     def _answer(self, images: list[np.ndarray], prompt: str) -> str:
         """One attempt at an answer; raise RetryableVLMError / VLMError on failure."""
 
+    def answered_elsewhere(self, images: list[np.ndarray], prompt: str) -> None:
+        """A question of this episode was answered by another backend: a replay file, before
+        it hands over to this one. Nothing to do for most backends; one whose answers depend
+        on how many questions came before (the stand-in's error draws) counts it, so that a
+        replay handing over part-way asks it as the recorded run did."""
+
     def ask(self, images: list[np.ndarray], prompt: str) -> VLMAnswer:
         """Ask ``prompt`` about ``images`` (RGB uint8, H x W x 3), retrying transient failures."""
         check_images(images)

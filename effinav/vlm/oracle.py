@@ -267,6 +267,12 @@ class OracleVLM(VLM):
         """Set what the next question with images is about (replaces the previous context)."""
         self._context = context
 
+    def answered_elsewhere(self, images: list[np.ndarray], prompt: str) -> None:
+        """Count a replayed question with images as asked: each question's errors are keyed on
+        its number, so after a hand-over the stand-in errs where the recorded run did."""
+        if images and not _DETECT_PROMPT.search(prompt):
+            self._questions += 1
+
     def _answer(self, images: list[np.ndarray], prompt: str) -> str:
         if not images:
             return self._summarise(prompt)

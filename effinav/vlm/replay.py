@@ -64,8 +64,10 @@ class ReplayVLM(VLM):
         return f"{type(self).__name__}(path={str(self.path)!r}, used={used}{then})"
 
     def ask(self, images: list[np.ndarray], prompt: str) -> VLMAnswer:
-        if self.then is not None and self.used >= len(self.replies):
-            return self.then.ask(images, prompt)
+        if self.then is not None:
+            if self.used >= len(self.replies):
+                return self.then.ask(images, prompt)
+            self.then.answered_elsewhere(images, prompt)
         return super().ask(images, prompt)
 
     def _answer(self, images: list[np.ndarray], prompt: str) -> str:
