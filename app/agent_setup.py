@@ -186,6 +186,17 @@ def _asks_vlm(args: argparse.Namespace, has_ground_truth: bool) -> bool:
             or detector_kind(args, has_ground_truth) == "vlm")
 
 
+def asked_vlm(args: argparse.Namespace, has_ground_truth: bool = True) -> dict | None:
+    """What answered this run's VLM questions, for its recording: ``vlm`` as given, the
+    ``vlm_then`` a replay hands over to, and the model; None when the run asks no VLM. A
+    recording keeps it so that the debugger can say which backend to hand a changed answer
+    over to (``effinav inspect --change``)."""
+    if not _asks_vlm(args, has_ground_truth):
+        return None
+    return {"vlm": vlm_spec(args), "vlm_then": getattr(args, "vlm_then", None),
+            "vlm_model": getattr(args, "vlm_model", None)}
+
+
 def vlm_spec(args: argparse.Namespace) -> str:
     """``--vlm`` as given, or the default: the oracle stand-in."""
     return getattr(args, "vlm", None) or "oracle"

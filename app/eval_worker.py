@@ -109,18 +109,20 @@ class Recording:
 
 
 def _run(episode: ObjectNavEpisode, options: EvalOptions, recording: Recording | None) -> dict:
-    from app.agent_setup import build_agent
+    from app.agent_setup import asked_vlm, build_agent
     from app.commands.run import run_recorded
     from app.episode_setup import stored_episode_setup
     from app.sinks import SinkOptions
 
     config = options.config
     setup = stored_episode_setup(episode, options.houses, options.assets, config)
-    agent = build_agent(_agent_args(episode, options), config, room_lookup=setup.room_lookup)
+    agent_args = _agent_args(episode, options)
+    agent = build_agent(agent_args, config, room_lookup=setup.room_lookup)
     collector = EvidenceCollector(episode.object_category, config.gt_detector,
                                   distance_fn=setup.env.distance_to_goal)
     sinks = SinkOptions(out=recording.temporary) if recording is not None else None
-    outcome = run_recorded(setup, agent, config, options.run_name, sinks, on_step=collector)
+    outcome = run_recorded(setup, agent, config, options.run_name, sinks, on_step=collector,
+                           vlm=asked_vlm(agent_args))
     evidence = collector.finish(outcome.success, outcome.stop_reason)
     cause, detail = classify_failure(evidence)
     kept = None

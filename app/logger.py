@@ -392,7 +392,8 @@ def exchange_record(ex) -> dict:
     """The JSON-ready fields of a VQA exchange. Images go to their own entities; ``images``
     counts them, so a reader can pair each exchange with its image rows."""
     fields = ("module", "raw_answer", "summary_prompt", "summary_answer", "parsed", "accepted",
-              "reason", "retries", "latency_s", "error", "candidate", "anomalies", "replies")
+              "reason", "retries", "latency_s", "error", "candidate", "options", "anomalies",
+              "replies")
     record = {}
     for name in fields:
         if hasattr(ex, name):

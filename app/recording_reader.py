@@ -200,6 +200,16 @@ def episode_info(recording: Recording) -> dict | None:
     return _json_document(recording, "episode/info")
 
 
+def vlm_text(asked: dict | None) -> str | None:
+    """The VLM a recording says answered it, in words (``replay:a.jsonl, handing over to
+    oracle:0.3``); None when it asked none, or was made before recordings said."""
+    if not asked:
+        return None
+    then = f", handing over to {asked['vlm_then']}" if asked.get("vlm_then") else ""
+    model = f", model {asked['vlm_model']}" if asked.get("vlm_model") else ""
+    return f"{asked['vlm']}{then}{model}"
+
+
 def _json_document(recording: Recording, entity: str) -> dict | None:
     for row in reversed(recording.rows(entity)):
         text = row.first("TextDocument:text")
@@ -289,7 +299,8 @@ def vlm_modules(recording: Recording) -> list[str]:
 
 
 def exchanges(recording: Recording) -> list[dict]:
-    """Every VLM exchange in the order asked, with its prompt and step.
+    """Every VLM exchange in the order asked, with its prompt, step and ``number`` (1 for
+    the first asked: how ``effinav inspect`` lists them and ``--change`` names one).
 
     Each exchange logged one prompt row and one answer row on its module's entities, so the
     n-th answer of a module pairs with its n-th prompt.
@@ -302,7 +313,8 @@ def exchanges(recording: Recording) -> list[dict]:
             prompt = prompts[index].first("TextDocument:text") if index < len(prompts) else None
             found.append((row.order, {"step": row.step, "module": module, **record,
                                       "prompt": prompt}))
-    return [record for _, record in sorted(found, key=lambda item: item[0])]
+    ordered = [record for _, record in sorted(found, key=lambda item: item[0])]
+    return [{"number": number, **record} for number, record in enumerate(ordered, 1)]
 
 
 def vlm_images(recording: Recording, step: int) -> list[tuple[str, bytes]]:

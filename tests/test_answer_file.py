@@ -11,7 +11,7 @@ import json
 
 import pytest
 
-from app.answer_file import replay_lines
+from app.answer_file import changed_replies, replay_lines
 from app.cli import main
 from app.commands.compare import compare
 from app.recording_reader import Recording, exchanges
@@ -97,7 +97,60 @@ def test_the_stand_in_takes_over_where_the_lines_end_as_if_it_had_answered_all(r
         first[0]["step"]
 
 
-def test_a_stand_in_that_errs_takes_over_with_the_errors_of_the_recorded_run(tmp_path):
+def test_change_makes_the_edit_and_says_how_to_run_it(recorded, capsys):
+    """``--change N=ANSWER``: the file of the manual edit above, and the command to run."""
+    folder, original, answers = recorded
+    lines = read_lines(answers)
+    check = next(i for i, line in enumerate(lines) if line["module"] == "check")
+    asked = exchanges(Recording(original))
+    number = next(x["number"] for x in asked if x["module"] == "check")
+    assert main(["inspect", str(original)]) == 0
+    listing = capsys.readouterr().out
+    assert "VLM: oracle\n" in listing and f"#{number} " in listing
+    changed = folder / "by-change.jsonl"
+    assert main(["inspect", str(original), "--answers", str(changed),
+                 "--change", f"{number}=yes"]) == 0
+    told = capsys.readouterr().out
+    assert f"exchange #{number} (check at step {lines[check]['step']}) answering 'yes' instead "\
+           f"of 'no'" in told and f"--vlm replay:{changed} --vlm-then oracle," in told
+    written = read_lines(changed)
+    assert written[:check] == lines[:check] and len(written) == check + 2
+    assert [(x["answer"], x["reply"], x["changed"]) for x in written[check:]] == \
+        [("yes", "1/2", True), ("yes", "2/2", True)]
+    other = folder / "by-change.rrd"
+    assert main(["run", *EPISODE, "--vlm", f"replay:{changed}", "--vlm-then", "oracle",
+                 "--out", str(other)]) == 0
+    summary = compare(Recording(original), Recording(other))
+    assert summary["first_divergence"]["step"] == lines[check]["step"]
+    assert summary["b"]["vlm"] == f"replay:{changed}, handing over to oracle"
+
+
+@pytest.mark.parametrize("flags, message", [
+    (["--change", "2=yes"], "--change needs --answers FILE"),
+    (["--answers", "x.jsonl", "--change", "yes"], "--change wants N=ANSWER"),
+    (["--answers", "x.jsonl", "--change", "0=yes"], "--change wants N=ANSWER"),
+    (["--answers", "x.jsonl", "--change", "2="], "--change wants N=ANSWER"),
+    (["--answers", "x.jsonl", "--change", "99=yes"], "holds 6 VLM exchange(s)"),
+    (["--answers", "x.jsonl", "--change", "2=maybe"], "reads as neither yes nor no"),
+    (["--answers", "x.jsonl", "--change", "1=7"], "among areas 1 to 3; '7' picks none"),
+])
+def test_a_change_that_cannot_be_made_is_refused(recorded, tmp_path, monkeypatch, capsys,
+                                                 flags, message):
+    _, original, _ = recorded
+    monkeypatch.chdir(tmp_path)
+    assert main(["inspect", str(original), *flags]) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "x.jsonl").exists()
+
+
+def test_a_grounding_answer_is_changed_as_given_and_an_old_choice_is_refused():
+    detect = {"number": 4, "step": 9, "module": "detect"}
+    assert changed_replies(detect, "[]") == [{"answer": "[]"}]  # the detector parses it
+    with pytest.raises(ValueError, match="before effinav kept how many areas"):
+        changed_replies({"number": 1, "step": 9, "module": "ego"}, "2")
+
+
+def test_a_stand_in_that_errs_takes_over_with_the_errors_of_the_recorded_run(tmp_path, capsys):
     """At an error rate the stand-in's errors are keyed on each question's number: the
     replayed questions count, so cut unchanged the run is the recorded one again (drawn
     anew, this house's run parted at its first decision)."""
@@ -105,6 +158,9 @@ def test_a_stand_in_that_errs_takes_over_with_the_errors_of_the_recorded_run(tmp
     original = tmp_path / "erring.rrd"
     assert main(["run", *EPISODE, "--vlm", "oracle:0.4", "--out", str(original)]) == 0
     answers = tmp_path / "erring.jsonl"
+    assert main(["inspect", str(original), "--answers", str(tmp_path / "changed.jsonl"),
+                 "--change", "1=2"]) == 0
+    assert "--vlm-then oracle:0.4," in capsys.readouterr().out  # the recording says which
     assert main(["inspect", str(original), "--answers", str(answers)]) == 0
     cut = write_lines(tmp_path / "cut.jsonl", read_lines(answers)[:2])
     handed = tmp_path / "handed.rrd"

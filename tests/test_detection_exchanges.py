@@ -14,7 +14,7 @@ import json
 from app.agent_setup import build_agent
 from app.cli import main
 from app.commands.compare import compare
-from app.recording_reader import Recording, events, exchanges, vlm_images
+from app.recording_reader import Recording, episode_info, events, exchanges, vlm_images
 from effinav.settings import RunConfig
 
 ANSWERS = ["[]", "I cannot see a bed here", "[]", "[]", "[]", "[]", "[]", "[]"]
@@ -110,5 +110,9 @@ def test_grounding_questions_with_no_answer_are_counted_apart(tmp_path):
     assert summary["episodes_with_vlm_errors"] == 0
     assert "1 episode(s) had grounding questions with no answer" in \
         (out / "report.md").read_text()
-    kinds = [e["kind"] for e in events(Recording(line["recording"]))]
+    recording = Recording(line["recording"])
+    kinds = [e["kind"] for e in events(recording)]
     assert kinds.count("grounding_error") == 2 and "vlm_error" not in kinds
+    # The frontier agent asks no VLM, its detector does: the recording says which one.
+    assert episode_info(recording)["vlm"] == {"vlm": f"replay:{short}", "vlm_then": None,
+                                              "vlm_model": None}

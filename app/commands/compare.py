@@ -30,6 +30,7 @@ from app.recording_reader import (
     last_scalar,
     not_offered,
     outcome,
+    vlm_text,
 )
 from app.sinks import APPLICATION_ID, file_sink, safe_name
 
@@ -90,6 +91,7 @@ def run_facts(recording: Recording) -> dict:
     return {
         "file": str(recording.path), "recording_id": recording.recording_id,
         "episode": {key: info.get(key) for key in EPISODE_KEYS},
+        "vlm": vlm_text(info.get("vlm")),
         "success": result.get("success"), "stop_reason": result.get("stop_reason"),
         "spl": result.get("spl"), "steps": result.get("steps", len(actions(recording))),
         "path_length": path_length,
@@ -158,7 +160,7 @@ def write_side_by_side(runs: tuple[Recording, Recording], summary: dict, out: Pa
 
 def summary_markdown(summary: dict) -> str:
     lines = ["# Comparison", "", "| | a | b |", "| --- | --- | --- |"]
-    for key in ("recording_id", "success", "stop_reason", "spl", "steps", "path_length",
+    for key in ("recording_id", "vlm", "success", "stop_reason", "spl", "steps", "path_length",
                 "choices", "choice_excess_m", "costliest_choice_step"):
         cells = [_cell(summary[side].get(key)) for side in SIDES]
         lines.append(f"| {key} | {cells[0]} | {cells[1]} |")

@@ -7,7 +7,7 @@ costliest is where to look first), and the episode outcome, read back from the .
 ``--step N --dump DIR`` writes the exact images the VLM was sent at step N, and the camera
 frame, as PNG files, with that step's exchanges as JSON: enough to re-ask the question outside
 the agent. ``--answers FILE`` writes every reply as a replay file (app.answer_file), to run the
-episode again with one answer changed.
+episode again with one answer changed (``--change N=ANSWER`` makes that change).
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from app.answer_file import write_answer_file
+from app.answer_file import hand_over_spec, parse_change, write_answer_file
 from app.commands.common import add_parser, make_folder, rounded
 from app.recording_reader import (
     Recording,
@@ -26,14 +26,16 @@ from app.recording_reader import (
     camera_rgb,
     choices,
     choices_logged,
+    episode_info,
     events,
     exchanges,
     not_offered,
     outcome,
     vlm_images,
+    vlm_text,
 )
 
-SUMMARY_CONTENT = ["/vlm/**", "/events", "/episode/outcome", "/camera/rgb",
+SUMMARY_CONTENT = ["/vlm/**", "/events", "/episode/outcome", "/episode/info", "/camera/rgb",
                    "/agent/not_offered", "/agent/choice", "/agent/mode",
                    "/metrics/path_length", "/metrics/distance_to_goal"]
 """What a listing needs; depth, segmentation and map images stay on disk."""
@@ -59,6 +61,10 @@ def register(sub) -> None:
                         help="write every VLM reply, in the order asked, as a replay file: "
                              "--vlm replay:FILE asks the run again (edit a line to see what "
                              "another answer would have done)")
+    parser.add_argument("--change", metavar="N=ANSWER",
+                        help="with --answers: exchange N (as listed) answers ANSWER and the "
+                             "file ends there, for --vlm replay:FILE --vlm-then SPEC (2=yes, "
+                             "1=3)")
     parser.set_defaults(handler=main)
 
 
@@ -72,12 +78,16 @@ def main(args) -> int:
     if args.answers and (args.step is not None or args.costliest is not None):
         raise ValueError("--answers writes every reply of the run (a replay starts at the "
                          "first question): leave out --step and --costliest")
+    if args.change and not args.answers:
+        raise ValueError("--change needs --answers FILE: the replay file to write it into")
+    change = parse_change(args.change) if args.change else None
     content = None if args.dump else SUMMARY_CONTENT
     recording = Recording(args.recording, content=content)
     report = summarise(recording, args.step, args.costliest)
     if args.answers:
-        report["answers"] = {"file": args.answers, "lines": write_answer_file(
-            report["exchanges"], Path(args.answers), str(recording.path))}
+        report["answers"] = write_answer_file(report["exchanges"], Path(args.answers),
+                                              str(recording.path), change)
+        report["answers"]["then"] = hand_over_spec(report["vlm"])
     if args.dump:
         report["dumped"] = dump_step(recording, args.step, Path(args.dump))
     if args.json:
@@ -116,6 +126,7 @@ def summarise(recording: Recording, step: int | None = None,
         "truncated": recording.truncated, "exchanges": found, "anomalies": anomalies,
         "not_offered": left_out, "choices": chosen, "outcome": outcome(recording),
         "choices_logged": choices_logged(recording), "costliest": costliest,
+        "vlm": (episode_info(recording) or {}).get("vlm"),
     }
 
 
@@ -161,13 +172,16 @@ def print_report(report: dict) -> None:
         print(f"outcome: {verdict}, {result.get('stop_reason')}, {result.get('steps')} steps, "
               f"path {rounded(result.get('path_length'), 2)} m, "
               f"SPL {rounded(result.get('spl'), 3)}")
+    if report["vlm"]:
+        print(f"VLM: {vlm_text(report['vlm'])}")
     print(f"VLM exchanges: {len(report['exchanges'])}")
     for e in report["exchanges"]:
         answer = " ".join(str(e.get("raw_answer") or e.get("error") or "").split())
         # A grounding answer is not judged here (accepted None): what it gave is its boxes.
         verdict = (f"{e.get('reason') or 'no answer':26s}" if e["module"] == "detect" else
                    f"parsed={e.get('parsed')!r:6s} accepted={e.get('accepted')!s:5s}")
-        print(f"  step {e['step']:4d} {e['module']:6s} {verdict} retries={e.get('retries', 0)} "
+        print(f"  #{e['number']:<3d} step {e['step']:4d} {e['module']:6s} {verdict} "
+              f"retries={e.get('retries', 0)} "
               f"{float(e.get('latency_s') or 0.0):6.2f}s  {answer[:60]}")
     print(f"anomalies and events: {len(report['anomalies'])}")
     for a in report["anomalies"]:
@@ -179,9 +193,25 @@ def print_report(report: dict) -> None:
     for path in report.get("dumped", []):
         print(f"wrote {path}")
     if "answers" in report:
-        answers = report["answers"]
+        print_answers(report["answers"])
+
+
+def print_answers(answers: dict) -> None:
+    """What --answers wrote, and the command line that asks the run again with it."""
+    replay = f"--vlm replay:{answers['file']}"
+    changed = answers.get("changed")
+    if changed is None:
         print(f"wrote {answers['lines']} VLM replies to {answers['file']}: run the episode again "
-              f"with --vlm replay:{answers['file']}")
+              f"with the same flags and {replay}")
+        return
+    then = answers["then"]
+    then_text = (f"--vlm-then {then}" if then else
+                 "--vlm-then SPEC (the backend that made the recording; it does not say which)")
+    print(f"wrote {answers['lines']} VLM replies to {answers['file']}, exchange "
+          f"#{changed['number']} ({changed['module']} at step {changed['step']}) answering "
+          f"{changed['answer']!r} instead of {changed['recorded']!r}, and nothing after it: run "
+          f"the episode again with the same flags and {replay} {then_text}, then effinav "
+          "compare the two recordings")
 
 
 def print_choices(chosen: list[dict], logged: bool = True, costliest: int | None = None) -> None:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 import sys
 
-from app.agent_setup import add_agent_args, build_agent, check_agent_args
+from app.agent_setup import add_agent_args, asked_vlm, build_agent, check_agent_args
 from app.commands.common import (
     DEFAULT_CAMERA_HEIGHT,
     DEFAULT_GOAL,
@@ -86,7 +86,8 @@ def main(args) -> int:
                                                      f"{setup.recording_name}")
     try:
         outcome = run_recorded(setup, agent, config, f"live-{args.agent}",
-                               sinks if sinks.any else None)
+                               sinks if sinks.any else None,
+                               vlm=asked_vlm(args, has_ground_truth=False))
     finally:
         setup.env.close()  # stops the robot, whatever happened
     env = setup.env

@@ -7,7 +7,7 @@ import json
 import shutil
 import sys
 
-from app.agent_setup import add_agent_args, build_agent, check_agent_args
+from app.agent_setup import add_agent_args, asked_vlm, build_agent, check_agent_args
 from app.blueprint import episode_blueprint
 from app.commands.common import (
     add_config_args,
@@ -63,7 +63,8 @@ def run_from_args(args, config: RunConfig, run_name: str):
                         has_ground_truth=setup.has_ground_truth)
     sinks = SinkOptions.from_args(args, default_name=f"{run_name}-{setup.recording_name}")
     try:
-        outcome = run_recorded(setup, agent, config, run_name, sinks if sinks.any else None)
+        outcome = run_recorded(setup, agent, config, run_name, sinks if sinks.any else None,
+                               vlm=asked_vlm(args, setup.has_ground_truth))
     finally:
         setup.env.close()  # a Kinect playback holds a worker process
     if outcome.stop_reason == "interrupted":
@@ -72,9 +73,10 @@ def run_from_args(args, config: RunConfig, run_name: str):
 
 
 def run_recorded(setup, agent, config: RunConfig, run_name: str, sinks: SinkOptions | None,
-                 on_step=None):
+                 on_step=None, vlm: dict | None = None):
     """Run one built episode, recording it to ``sinks`` (nothing when None); the one path
-    from a setup to an outcome that ``effinav run``, demo and batch evaluation share."""
+    from a setup to an outcome that ``effinav run``, demo and batch evaluation share.
+    ``vlm`` (app.agent_setup.asked_vlm) goes into the recording's episode info."""
     episode = setup.episode
     logger = None
     if sinks is not None:
@@ -86,7 +88,8 @@ def run_recorded(setup, agent, config: RunConfig, run_name: str, sinks: SinkOpti
         description = (describe(run_name, config) if describe is not None
                        else _description(run_name, setup, config))
         info = {"episode_id": episode.episode_id, "scene_id": episode.scene_id,
-                "goal": episode.object_category, "agent": run_name, "config": to_dict(config)}
+                "goal": episode.object_category, "agent": run_name, "vlm": vlm,
+                "config": to_dict(config)}
         logger = EpisodeLogger(stream, category_names=list(CATEGORIES),
                                static=(description, info))
     try:

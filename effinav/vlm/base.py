@@ -78,6 +78,7 @@ class VLM(abc.ABC):
         it hands over to this one. Nothing to do for most backends; one whose answers depend
         on how many questions came before (the stand-in's error draws) counts it, so that a
         replay handing over part-way asks it as the recorded run did."""
+        return None
 
     def ask(self, images: list[np.ndarray], prompt: str) -> VLMAnswer:
         """Ask ``prompt`` about ``images`` (RGB uint8, H x W x 3), retrying transient failures."""
@@ -144,6 +145,9 @@ class VQAExchange:
     """One line per rejected attempt, each worth a WARN in the log."""
     candidate: int | None = None
     """The candidate area the exchange is about (module b), when the agent sets it."""
+    options: int | None = None
+    """How many numbered areas the question offered (module a); None for a yes/no or a
+    grounding question. A changed answer (``effinav inspect --change``) is checked on it."""
     replies: list[dict] = field(default_factory=list)
     """Every reply to this exchange's questions in the order asked, each attempt's answer and
     summary: ``{"answer": text}``, or ``{"error": message}`` for a question that got none.

@@ -67,11 +67,13 @@ def ask_choice(
     if num_options < 1:
         raise ValueError(f"ask_choice needs at least one option, got num_options={num_options}")
     fields = {"goal": goal, "num_options": num_options, **fields}
-    return _ask_and_summarise(
+    exchange = _ask_and_summarise(
         vlm, images, module, render(prompt_name, prompts_dir, **fields), summary_name,
         lambda text: parse_choice(text, num_options), f"an area number in 1..{num_options}",
         fields, max_attempts, prompts_dir,
     )
+    exchange.options = num_options
+    return exchange
 
 
 def ask_yes_no(
