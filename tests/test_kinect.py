@@ -232,6 +232,19 @@ def test_the_detectors_question_on_the_real_clip_is_recorded_and_replays_the_run
     result = effinav(*base, "--vlm", f"replay:{answers}", "--out", str(again))
     assert result.returncode == 0, result.stderr
     assert compare(Recording(first), Recording(again))["first_divergence"] is None
+    # The grounding answer changed to "nothing there": the detector is told so, and the run
+    # parts at its step. A replay that handed over to nothing names no backend to hand to.
+    nothing = tmp_path / "nothing.jsonl"
+    result = effinav("inspect", str(first), "--answers", str(nothing), "--change", "1=[]")
+    assert result.returncode == 0, result.stderr
+    assert "exchange #1 (detect at step" in result.stdout
+    assert "--vlm-then SPEC (the backend that made the recording; it does not" in result.stdout
+    blind = tmp_path / "blind.rrd"
+    result = effinav(*base, "--vlm", f"replay:{nothing}", "--out", str(blind))
+    assert result.returncode == 0, result.stderr
+    divergence = compare(Recording(first), Recording(blind))["first_divergence"]
+    assert divergence["step"] == asked["step"]
+    assert {"module": "detect", "answer": "[]"} in divergence["b"]
 
 
 def test_live_without_the_kinect_venv_is_one_line(monkeypatch, tmp_path):

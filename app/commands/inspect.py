@@ -207,9 +207,12 @@ def print_answers(answers: dict) -> None:
     then = answers["then"]
     then_text = (f"--vlm-then {then}" if then else
                  "--vlm-then SPEC (the backend that made the recording; it does not say which)")
+    recorded = changed["recorded"]
+    was = ("where it got no answer" if recorded is None else
+           f"instead of {' '.join(recorded.split())[:60]!r}")
     print(f"wrote {answers['lines']} VLM replies to {answers['file']}, exchange "
           f"#{changed['number']} ({changed['module']} at step {changed['step']}) answering "
-          f"{changed['answer']!r} instead of {changed['recorded']!r}, and nothing after it: run "
+          f"{changed['answer']!r} {was}, and nothing after it: run "
           f"the episode again with the same flags and {replay} {then_text}, then effinav "
           "compare the two recordings")
 
