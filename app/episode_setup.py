@@ -61,6 +61,10 @@ def add_episode_args(parser: argparse.ArgumentParser) -> None:
                        help="house of --houses to load (default 0)")
     group.add_argument("--episodes", metavar="FILE", help="episode file (Habitat schema)")
     group.add_argument("--episode-id", help="which episode of --episodes to run")
+    group.add_argument("--scene-id", metavar="SCENE",
+                       help="the scene of --episodes whose episode to run (its scene id or "
+                            "the scene file's name, e.g. TEEsavR23oF): where two scenes number "
+                            "their episodes alike, --episode-id alone is ambiguous")
     group.add_argument("--recording", metavar="FILE.mkv",
                        help="Azure Kinect recording for --env kinect-playback")
     group.add_argument("--camera-height", type=positive_float, default=None,
@@ -190,6 +194,8 @@ def chosen_env(args: argparse.Namespace) -> str:
                          "--houses FILE, or leave --assets out")
     if getattr(args, "episode_id", None) is not None and not episodes:
         raise ValueError("--episode-id picks an episode of --episodes FILE, which is not given")
+    if getattr(args, "scene_id", None) is not None and not episodes:
+        raise ValueError("--scene-id picks a scene of --episodes FILE, which is not given")
     if getattr(args, "scenes_dir", None) and env != "habitat":
         raise ValueError(f"--scenes-dir is where --env habitat finds its scenes; this run's "
                          f"env is {env} (add --env habitat)")
@@ -233,10 +239,30 @@ def _stored_episode(args: argparse.Namespace) -> ObjectNavEpisode:
     episodes = read_episodes(Path(args.episodes))
     if not episodes:
         raise ValueError(f"episode file {args.episodes} holds no episodes")
+    scene = getattr(args, "scene_id", None)
+    if scene is not None:
+        in_scene = [e for e in episodes if scene in (e.scene_id, scene_name(e.scene_id))]
+        if not in_scene:
+            raise ValueError(f"--scene-id {scene}: no episode of {args.episodes} is in that "
+                             f"scene (it names scenes like {episodes[0].scene_id})")
+        episodes = in_scene
     if args.episode_id is None:
         return episodes[0]
-    for episode in episodes:
-        if episode.episode_id == str(args.episode_id):
-            return episode
-    raise ValueError(f"episode id {args.episode_id!r} is not in {args.episodes} "
-                     f"({len(episodes)} episodes, ids {episodes[0].episode_id}..)")
+    found = [e for e in episodes if e.episode_id == str(args.episode_id)]
+    if not found:
+        where = f" scene {scene}" if scene is not None else ""
+        raise ValueError(f"episode id {args.episode_id!r} is not in {args.episodes}{where} "
+                         f"({len(episodes)} episodes, ids {episodes[0].episode_id}..)")
+    if len(found) > 1:
+        names = ", ".join(sorted({scene_name(e.scene_id) for e in found}))
+        raise ValueError(f"episode id {args.episode_id!r} is in {len(found)} scenes of "
+                         f"{args.episodes} ({names}): add --scene-id to say which")
+    return found[0]
+
+
+def scene_name(scene_id: str) -> str:
+    """A scene's short name: its file's name without extensions (``TEEsavR23oF`` for
+    ``hm3d_v0.2/minival/00800-TEEsavR23oF/TEEsavR23oF.basis.glb``); a scene id without a
+    file part (``generated/5``, a ProcTHOR house's) is its own name."""
+    name = Path(scene_id).name
+    return name.split(".")[0] if "." in name else scene_id

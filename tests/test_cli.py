@@ -122,6 +122,37 @@ def test_episodes_make_info_and_run_stored_episode(tmp_path):
         "gives them" in frontier.stderr  # the stored episode ran, the seed was ignored
 
 
+def test_an_episode_id_two_scenes_share_needs_the_scene(tmp_path):
+    """HM3D's val_mini numbers the episodes of both its scenes alike, and ``--episode-id``
+    used to run the first scene's without a word; now the id is refused as ambiguous, and
+    ``--scene-id`` (the scene id, or the scene file's name) says which."""
+    from effinav.episodes import write_episodes
+    from tests.test_eval import make_episodes
+
+    path = tmp_path / "two.json.gz"
+    episodes = make_episodes()[:4]  # houses 1 and 2, both with episodes "0" and "1"
+    write_episodes(path, episodes)
+    ambiguous = effinav("run", "--episodes", str(path), "--episode-id", "1", "--no-save")
+    assert ambiguous.returncode == 2
+    assert ("episode id '1' is in 2 scenes of" in ambiguous.stderr
+            and "(generated/1, generated/2): add --scene-id" in ambiguous.stderr)
+    result = effinav("run", "--episodes", str(path), "--scene-id", "generated/2",
+                     "--episode-id", "1", "--max-steps", "3", "--no-save", "--json")
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["scene_id"] == "generated/2"
+    unknown = effinav("run", "--episodes", str(path), "--scene-id", "generated/9", "--no-save")
+    assert unknown.returncode == 2
+    assert "--scene-id generated/9: no episode of" in unknown.stderr
+    real = "../shared/data/habitat/objectnav_hm3d_v2_val_mini/val_mini.json.gz"
+    result = effinav("run", "--env", "habitat", "--episodes", real, "--scenes-dir",
+                     str(tmp_path), "--episode-id", "3", "--no-save")
+    assert result.returncode == 2 and "(TEEsavR23oF, wcojb4TFT35)" in result.stderr
+    result = effinav("run", "--env", "habitat", "--episodes", real, "--scenes-dir",
+                     str(tmp_path), "--scene-id", "wcojb4TFT35", "--episode-id", "3",
+                     "--no-save")
+    assert result.returncode == 2 and "00802-wcojb4TFT35" in result.stderr  # chosen; no scene
+
+
 def test_episodes_make_hidden_start_marks_every_episode(tmp_path):
     """The flag reaches the maker from the command line and survives the Habitat file."""
     from effinav.episodes import read_episodes
@@ -201,6 +232,8 @@ def test_running_a_habitat_episode_says_the_mesh_is_missing(tmp_path):
      "--scenes-dir is where --env habitat finds its scenes; this run's env is sim"),
     (["run", "--episode-id", "3", "--max-steps", "2"],
      "--episode-id picks an episode of --episodes file, which is not given"),
+    (["run", "--scene-id", "x", "--max-steps", "2"],
+     "--scene-id picks a scene of --episodes file, which is not given"),
     (["run", "--assets", "a.json", "--max-steps", "2"], "--assets goes with --houses"),
     (["run", "--no-save", "--max-steps", "2"],  # with the --out every run line here gets
      "--no-save writes no recording file and --out"),
