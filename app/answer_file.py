@@ -7,6 +7,8 @@ To find out what a decision cost, run the episode again with that one answer oth
     effinav run ... --vlm replay:answers.jsonl --out B.rrd   # the same episode, same flags
     effinav compare A.rrd B.rrd                        # the first step where they part
 
+(``inspect`` prints that ``run`` command, the recording's own: app.rerun_command.)
+
 Unchanged, the file drives the same run again step for step: each question takes the next
 line, and a question that got no answer is an ``{"error": ...}`` line that fails again. Each
 line also names the step, the module and which of the exchange's replies it is (other keys are

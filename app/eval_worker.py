@@ -44,6 +44,9 @@ class EvalOptions:
     """``--vlm-then``: the backend a replay hands over to."""
     houses: str | None = None
     assets: str | None = None
+    episodes_file: str | None = None
+    """The episode file, absolute, for the command each recording keeps to run its episode
+    again."""
     record: str = "none"
     """none | failures | all: which episodes keep their Rerun recording."""
     recordings_dir: str | None = None
@@ -109,9 +112,10 @@ class Recording:
 
 
 def _run(episode: ObjectNavEpisode, options: EvalOptions, recording: Recording | None) -> dict:
-    from app.agent_setup import asked_vlm, build_agent
+    from app.agent_setup import build_agent
     from app.commands.run import run_recorded
     from app.episode_setup import stored_episode_setup
+    from app.rerun_command import run_provenance
     from app.sinks import SinkOptions
 
     config = options.config
@@ -121,8 +125,9 @@ def _run(episode: ObjectNavEpisode, options: EvalOptions, recording: Recording |
     collector = EvidenceCollector(episode.object_category, config.gt_detector,
                                   distance_fn=setup.env.distance_to_goal)
     sinks = SinkOptions(out=recording.temporary) if recording is not None else None
+    about = run_provenance(_run_args(episode, options, agent_args), config)
     outcome = run_recorded(setup, agent, config, options.run_name, sinks, on_step=collector,
-                           vlm=asked_vlm(agent_args))
+                           about=about)
     evidence = collector.finish(outcome.success, outcome.stop_reason)
     cause, detail = classify_failure(evidence)
     kept = None
@@ -136,6 +141,16 @@ def _run(episode: ObjectNavEpisode, options: EvalOptions, recording: Recording |
                 vlm_calls=getattr(agent, "vlm_calls", None), error=None,
                 evidence=evidence.as_json())
     return line
+
+
+def _run_args(episode: ObjectNavEpisode, options: EvalOptions,
+              agent_args: argparse.Namespace) -> argparse.Namespace:
+    """The flags of ``effinav run`` that run this one episode as the evaluation did, for the
+    command its recording keeps (app.rerun_command); ``--seed`` seeds the random agent only."""
+    return argparse.Namespace(**{
+        **vars(agent_args), "episodes": options.episodes_file, "scene_id": episode.scene_id,
+        "episode_id": episode.episode_id, "houses": options.houses, "assets": options.assets,
+        "seed": agent_args.seed if options.agent == "random" else None})
 
 
 def _agent_args(episode: ObjectNavEpisode, options: EvalOptions) -> argparse.Namespace:

@@ -8,6 +8,7 @@ simulator, the real logger, recordings read back with Rerun's reader, ``effinav 
 from __future__ import annotations
 
 import json
+import shlex
 
 import pytest
 
@@ -112,14 +113,19 @@ def test_change_makes_the_edit_and_says_how_to_run_it(recorded, capsys):
                  "--change", f"{number}=yes"]) == 0
     told = capsys.readouterr().out
     assert f"exchange #{number} (check at step {lines[check]['step']}) answering 'yes' instead "\
-           f"of 'no'" in told and f"--vlm replay:{changed} --vlm-then oracle," in told
+           f"of 'no'" in told
     written = read_lines(changed)
     assert written[:check] == lines[:check] and len(written) == check + 2
     assert [(x["answer"], x["reply"], x["changed"]) for x in written[check:]] == \
         [("yes", "1/2", True), ("yes", "2/2", True)]
-    other = folder / "by-change.rrd"
-    assert main(["run", *EPISODE, "--vlm", f"replay:{changed}", "--vlm-then", "oracle",
-                 "--out", str(other)]) == 0
+    # The printed command is the recorded one, asking the file and handing over to the
+    # stand-in that made the recording; run as printed, it parts at the changed step.
+    (run_it,) = [line for line in told.splitlines() if line.startswith("run it: ")]
+    command = shlex.split(run_it.removeprefix("run it: "))
+    assert command[-6:] == ["--vlm", f"replay:{changed}", "--vlm-then", "oracle",
+                            "--out", str(folder / f"oracle-change{number}.rrd")]
+    assert main(command[1:]) == 0
+    other = folder / f"oracle-change{number}.rrd"
     summary = compare(Recording(original), Recording(other))
     assert summary["first_divergence"]["step"] == lines[check]["step"]
     assert summary["b"]["vlm"] == f"replay:{changed}, handing over to oracle"
@@ -160,7 +166,7 @@ def test_a_stand_in_that_errs_takes_over_with_the_errors_of_the_recorded_run(tmp
     answers = tmp_path / "erring.jsonl"
     assert main(["inspect", str(original), "--answers", str(tmp_path / "changed.jsonl"),
                  "--change", "1=2"]) == 0
-    assert "--vlm-then oracle:0.4," in capsys.readouterr().out  # the recording says which
+    assert "--vlm-then oracle:0.4 --out" in capsys.readouterr().out  # the recording says which
     assert main(["inspect", str(original), "--answers", str(answers)]) == 0
     cut = write_lines(tmp_path / "cut.jsonl", read_lines(answers)[:2])
     handed = tmp_path / "handed.rrd"

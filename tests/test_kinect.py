@@ -9,6 +9,7 @@ absent; ``./quickstart.sh test`` makes the venv.
 from __future__ import annotations
 
 import json
+import shlex
 
 import cv2
 import numpy as np
@@ -238,10 +239,13 @@ def test_the_detectors_question_on_the_real_clip_is_recorded_and_replays_the_run
     result = effinav("inspect", str(first), "--answers", str(nothing), "--change", "1=[]")
     assert result.returncode == 0, result.stderr
     assert "exchange #1 (detect at step" in result.stdout
-    assert "--vlm-then SPEC (the backend that made the recording; it does not" in result.stdout
-    blind = tmp_path / "blind.rrd"
-    result = effinav(*base, "--vlm", f"replay:{nothing}", "--out", str(blind))
+    assert "nothing takes over after the change: add --vlm-then SPEC" in result.stdout
+    (run_it,) = [x for x in result.stdout.splitlines() if x.startswith("run it: effinav ")]
+    command = shlex.split(run_it.removeprefix("run it: effinav "))
+    assert command[command.index("--recording") + 1] == str(recording.resolve())
+    result = effinav(*command)
     assert result.returncode == 0, result.stderr
+    blind = tmp_path / "first-change1.rrd"
     divergence = compare(Recording(first), Recording(blind))["first_divergence"]
     assert divergence["step"] == asked["step"]
     assert {"module": "detect", "answer": "[]"} in divergence["b"]

@@ -98,8 +98,9 @@ def main(args) -> int:
         agent=args.agent, vlm=vlm_spec(args), vlm_url=args.vlm_url, vlm_model=args.vlm_model,
         vlm_timeout=args.vlm_timeout, seed=given_seed(args), config=config,
         detector=args.detector, segmenter=args.segmenter, vlm_then=args.vlm_then,
-        houses=args.houses,
-        assets=args.assets, record=args.record, recordings_dir=str(out / "recordings"),
+        houses=args.houses, assets=args.assets,
+        episodes_file=str(Path(args.episodes).resolve()), record=args.record,
+        recordings_dir=str(out / "recordings"),
         run_name=args.agent,
     )
     workers = args.workers or (None if args.ray else _cores())

@@ -13,6 +13,7 @@ episode again with one answer changed (``--change N=ANSWER`` makes that change).
 from __future__ import annotations
 
 import json
+import shlex
 from pathlib import Path
 
 import cv2
@@ -34,6 +35,7 @@ from app.recording_reader import (
     vlm_images,
     vlm_text,
 )
+from app.rerun_command import asking_replay
 
 SUMMARY_CONTENT = ["/vlm/**", "/events", "/episode/outcome", "/episode/info", "/camera/rgb",
                    "/agent/not_offered", "/agent/choice", "/agent/mode",
@@ -85,9 +87,8 @@ def main(args) -> int:
     recording = Recording(args.recording, content=content)
     report = summarise(recording, args.step, args.costliest)
     if args.answers:
-        report["answers"] = write_answer_file(report["exchanges"], Path(args.answers),
-                                              str(recording.path), change)
-        report["answers"]["then"] = hand_over_spec(report["vlm"])
+        report["answers"] = answer_file_report(report, recording.path, Path(args.answers),
+                                               change)
     if args.dump:
         report["dumped"] = dump_step(recording, args.step, Path(args.dump))
     if args.json:
@@ -97,12 +98,29 @@ def main(args) -> int:
     return 0
 
 
+def answer_file_report(report: dict, recording: Path, path: Path,
+                       change: tuple[int, str] | None) -> dict:
+    """Write the replay file of ``report``'s exchanges (``change`` = (number, answer) made);
+    what was written, the backend to hand over to, and the command that asks the run again
+    with it (``run``), when the recording keeps its command."""
+    answers = write_answer_file(report["exchanges"], path, str(recording), change)
+    answers["then"] = hand_over_spec(report["vlm"])
+    answers["recording"] = str(recording)
+    if report["command"]:
+        suffix = f"-change{change[0]}" if change else "-replayed"
+        out = recording.with_name(f"{recording.stem}{suffix}.rrd")
+        then = answers["then"] if change else None  # unchanged, the file covers the run
+        answers["run"] = asking_replay(report["command"], str(path), then, str(out))
+    return answers
+
+
 def summarise(recording: Recording, step: int | None = None,
               costliest: int | None = None) -> dict:
     """The JSON report: exchanges, anomalies, regions not offered, exploration choices and
     outcome. Filtered to ``step`` if given (a choice made at that step, with its metres), or
     to the steps of the ``costliest`` choices, listed costliest first."""
     found = exchanges(recording)
+    info = episode_info(recording) or {}
     anomalies = events(recording)
     left_out = not_offered(recording)
     chosen = choices(recording)
@@ -126,7 +144,7 @@ def summarise(recording: Recording, step: int | None = None,
         "truncated": recording.truncated, "exchanges": found, "anomalies": anomalies,
         "not_offered": left_out, "choices": chosen, "outcome": outcome(recording),
         "choices_logged": choices_logged(recording), "costliest": costliest,
-        "vlm": (episode_info(recording) or {}).get("vlm"),
+        "vlm": info.get("vlm"), "command": info.get("command"),
     }
 
 
@@ -174,6 +192,8 @@ def print_report(report: dict) -> None:
               f"SPL {rounded(result.get('spl'), 3)}")
     if report["vlm"]:
         print(f"VLM: {vlm_text(report['vlm'])}")
+    if report["command"]:
+        print(f"run again: {shlex.join(report['command'])}")
     print(f"VLM exchanges: {len(report['exchanges'])}")
     for e in report["exchanges"]:
         answer = " ".join(str(e.get("raw_answer") or e.get("error") or "").split())
@@ -201,20 +221,28 @@ def print_answers(answers: dict) -> None:
     replay = f"--vlm replay:{answers['file']}"
     changed = answers.get("changed")
     if changed is None:
-        print(f"wrote {answers['lines']} VLM replies to {answers['file']}: run the episode again "
-              f"with the same flags and {replay}")
-        return
-    then = answers["then"]
-    then_text = (f"--vlm-then {then}" if then else
-                 "--vlm-then SPEC (the backend that made the recording; it does not say which)")
-    recorded = changed["recorded"]
-    was = ("where it got no answer" if recorded is None else
-           f"instead of {' '.join(recorded.split())[:60]!r}")
-    print(f"wrote {answers['lines']} VLM replies to {answers['file']}, exchange "
-          f"#{changed['number']} ({changed['module']} at step {changed['step']}) answering "
-          f"{changed['answer']!r} {was}, and nothing after it: run "
-          f"the episode again with the same flags and {replay} {then_text}, then effinav "
-          "compare the two recordings")
+        print(f"wrote {answers['lines']} VLM replies to {answers['file']}")
+        how = replay
+    else:
+        then = answers["then"]
+        how = f"{replay} " + (f"--vlm-then {then}" if then else "--vlm-then SPEC (the backend "
+                              "that made the recording; it does not say which)")
+        recorded = changed["recorded"]
+        was = ("where it got no answer" if recorded is None else
+               f"instead of {' '.join(recorded.split())[:60]!r}")
+        print(f"wrote {answers['lines']} VLM replies to {answers['file']}, exchange "
+              f"#{changed['number']} ({changed['module']} at step {changed['step']}) answering "
+              f"{changed['answer']!r} {was}, and nothing after it")
+    if "run" in answers:
+        print(f"run it: {shlex.join(answers['run'])}")
+        if changed is not None and not answers["then"]:
+            print("(the recording does not say which VLM answered it live, so nothing takes "
+                  "over after the change: add --vlm-then SPEC for one that does)")
+        print(f"then: effinav compare {shlex.quote(answers['recording'])} "
+              f"{shlex.quote(answers['run'][-1])}")
+    else:  # a recording made before recordings kept their command
+        print(f"run the episode again with the same flags and {how}, then effinav compare "
+              "the two recordings")
 
 
 def print_choices(chosen: list[dict], logged: bool = True, costliest: int | None = None) -> None:

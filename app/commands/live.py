@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 import sys
 
-from app.agent_setup import add_agent_args, asked_vlm, build_agent, check_agent_args
+from app.agent_setup import add_agent_args, build_agent, check_agent_args
 from app.commands.common import (
     DEFAULT_CAMERA_HEIGHT,
     DEFAULT_GOAL,
@@ -27,6 +27,7 @@ from app.commands.common import (
 )
 from app.commands.run import exit_code, run_recorded
 from app.real_setup import RealSetup, real_episode, real_goal
+from app.rerun_command import run_provenance
 from app.sinks import SinkOptions, add_sink_args, check_sink_args
 from effinav.robots.go2_control import Go2ControlConfig
 from effinav.settings import require_matching_body
@@ -87,7 +88,8 @@ def main(args) -> int:
     try:
         outcome = run_recorded(setup, agent, config, f"live-{args.agent}",
                                sinks if sinks.any else None,
-                               vlm=asked_vlm(args, has_ground_truth=False))
+                               about=run_provenance(args, config, has_ground_truth=False,
+                                                    rerunnable=False))
     finally:
         setup.env.close()  # stops the robot, whatever happened
     env = setup.env

@@ -7,7 +7,7 @@ import json
 import shutil
 import sys
 
-from app.agent_setup import add_agent_args, asked_vlm, build_agent, check_agent_args
+from app.agent_setup import add_agent_args, build_agent, check_agent_args
 from app.blueprint import episode_blueprint
 from app.commands.common import (
     add_config_args,
@@ -19,6 +19,7 @@ from app.commands.common import (
 )
 from app.episode_setup import add_episode_args, build_episode
 from app.logger import EpisodeLogger
+from app.rerun_command import run_provenance
 from app.runner import run_episode
 from app.sinks import SinkOptions, add_sink_args, open_recording
 from effinav.config import to_dict
@@ -64,7 +65,7 @@ def run_from_args(args, config: RunConfig, run_name: str):
     sinks = SinkOptions.from_args(args, default_name=f"{run_name}-{setup.recording_name}")
     try:
         outcome = run_recorded(setup, agent, config, run_name, sinks if sinks.any else None,
-                               vlm=asked_vlm(args, setup.has_ground_truth))
+                               about=run_provenance(args, config, setup.has_ground_truth))
     finally:
         setup.env.close()  # a Kinect playback holds a worker process
     if outcome.stop_reason == "interrupted":
@@ -73,10 +74,10 @@ def run_from_args(args, config: RunConfig, run_name: str):
 
 
 def run_recorded(setup, agent, config: RunConfig, run_name: str, sinks: SinkOptions | None,
-                 on_step=None, vlm: dict | None = None):
+                 on_step=None, about: dict | None = None):
     """Run one built episode, recording it to ``sinks`` (nothing when None); the one path
     from a setup to an outcome that ``effinav run``, demo and batch evaluation share.
-    ``vlm`` (app.agent_setup.asked_vlm) goes into the recording's episode info."""
+    ``about`` (app.rerun_command.run_provenance) goes into the recording's episode info."""
     episode = setup.episode
     logger = None
     if sinks is not None:
@@ -88,7 +89,7 @@ def run_recorded(setup, agent, config: RunConfig, run_name: str, sinks: SinkOpti
         description = (describe(run_name, config) if describe is not None
                        else _description(run_name, setup, config))
         info = {"episode_id": episode.episode_id, "scene_id": episode.scene_id,
-                "goal": episode.object_category, "agent": run_name, "vlm": vlm,
+                "goal": episode.object_category, "agent": run_name, **(about or {}),
                 "config": to_dict(config)}
         logger = EpisodeLogger(stream, category_names=list(CATEGORIES),
                                static=(description, info))

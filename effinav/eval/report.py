@@ -102,7 +102,9 @@ DECISIONS_NOTE = ("The exploration choices whose search moves drove furthest bey
                   "they made toward the goal (geodesic metres), over every episode. Each owns "
                   "the search moves up to the next choice. To look at one, take its recording "
                   "(where the run kept it) or record its episode (`effinav run --episodes FILE "
-                  "--episode-id ID ...`, or the evaluation again with `--record all`): "
+                  "--scene-id SCENE --episode-id ID ...`, or the evaluation again with "
+                  "`--record all`; a kept recording's `effinav inspect` prints the exact "
+                  "command): "
                   "`effinav inspect REC.rrd` lists its choices with these metres, and "
                   "`effinav inspect REC.rrd --step N` (or the viewer at that step) shows what "
                   "the VLM was shown and answered.")
