@@ -85,7 +85,8 @@ def run_local(episodes: Sequence[ObjectNavEpisode], options: EvalOptions,
                 done.add(id(worker))
                 if line is None:
                     line = error_line(worker.episode, "the worker process died (exit code "
-                                      f"{worker.process.exitcode}) while running this episode")
+                                      f"{worker.process.exitcode}) while running this episode",
+                                      options)
                     worker.stop(kill=True)
                     pool.remove(worker)
                     if todo:

@@ -48,7 +48,7 @@ def run_ray(episodes: Sequence[ObjectNavEpisode], options: EvalOptions, address:
                 line = ray.get(ref)
             except ray.exceptions.RayError as exc:
                 line = error_line(episode, f"Ray could not run this episode: "
-                                           f"{type(exc).__name__}: {exc}")
+                                           f"{type(exc).__name__}: {exc}", options)
             yield line
     finally:
         ray.shutdown()

@@ -60,15 +60,31 @@ def evaluate_episode(episode: ObjectNavEpisode, options: EvalOptions) -> dict:
     try:
         line = _run(episode, options, recording)
     except Exception as exc:  # any failure of one episode becomes that episode's error line
-        line = error_line(episode, f"{type(exc).__name__}: {exc}",
+        line = error_line(episode, f"{type(exc).__name__}: {exc}", options,
                           traceback.format_exc(limit=-3))
         line["recording"] = recording.keep() if recording is not None else None
     line["wall_s"] = round(time.perf_counter() - t0, 3)
     return line
 
 
-def error_line(episode: ObjectNavEpisode, error: str, where: str = "") -> dict:
-    """The line of an episode that raised or whose worker died: a failure, cause Others."""
+def episode_command(episode: ObjectNavEpisode, options: EvalOptions) -> list[str] | None:
+    """The ``effinav run`` command that runs ``episode`` alone as this evaluation runs it
+    (app.rerun_command): each result line and each recording keeps it. None without the
+    episode file to name (options built by hand)."""
+    from app.agent_setup import asked_vlm
+    from app.rerun_command import rerun_command
+
+    if options.episodes_file is None:
+        return None
+    agent_args = _agent_args(episode, options)
+    return rerun_command(_run_args(episode, options, agent_args), options.config,
+                         asked_vlm(agent_args) is not None)
+
+
+def error_line(episode: ObjectNavEpisode, error: str, options: EvalOptions | None = None,
+               where: str = "") -> dict:
+    """The line of an episode that raised or whose worker died: a failure, cause Others;
+    with ``options``, the command that runs the episode alone (to see it fail again)."""
     evidence = EpisodeEvidence(goal=episode.object_category, success=False,
                                stop_reason="error", error=error)
     cause, detail = classify_failure(evidence)
@@ -79,6 +95,7 @@ def error_line(episode: ObjectNavEpisode, error: str, where: str = "") -> dict:
         "distance_to_goal": None, "stop_reason": "error", "failure": cause,
         "failure_detail": detail, "vlm_calls": None, "recording": None, "error": error,
         "traceback": where or None, "evidence": evidence.as_json(),
+        "command": episode_command(episode, options) if options is not None else None,
     }
 
 
@@ -112,10 +129,9 @@ class Recording:
 
 
 def _run(episode: ObjectNavEpisode, options: EvalOptions, recording: Recording | None) -> dict:
-    from app.agent_setup import build_agent
+    from app.agent_setup import asked_vlm, build_agent
     from app.commands.run import run_recorded
     from app.episode_setup import stored_episode_setup
-    from app.rerun_command import run_provenance
     from app.sinks import SinkOptions
 
     config = options.config
@@ -125,7 +141,7 @@ def _run(episode: ObjectNavEpisode, options: EvalOptions, recording: Recording |
     collector = EvidenceCollector(episode.object_category, config.gt_detector,
                                   distance_fn=setup.env.distance_to_goal)
     sinks = SinkOptions(out=recording.temporary) if recording is not None else None
-    about = run_provenance(_run_args(episode, options, agent_args), config)
+    about = {"vlm": asked_vlm(agent_args), "command": episode_command(episode, options)}
     outcome = run_recorded(setup, agent, config, options.run_name, sinks, on_step=collector,
                            about=about)
     evidence = collector.finish(outcome.success, outcome.stop_reason)
@@ -139,7 +155,7 @@ def _run(episode: ObjectNavEpisode, options: EvalOptions, recording: Recording |
     line = outcome.as_json()
     line.update(recording=kept, failure=cause, failure_detail=detail,
                 vlm_calls=getattr(agent, "vlm_calls", None), error=None,
-                evidence=evidence.as_json())
+                evidence=evidence.as_json(), command=about["command"])
     return line
 
 

@@ -83,6 +83,9 @@ def test_results_have_one_line_per_episode_keyed_by_scene(first_run):
         assert (line["failure"] is None) == bool(line["success"])
         assert line["failure"] is None or line["failure"] in FAILURE_CAUSES
         assert 0 <= line["steps"] <= int(MAX_STEPS)
+        command = line["command"]  # runs the episode alone (tests/test_rerun_command.py)
+        assert command[command.index("--scene-id") + 1] == line["scene_id"]
+        assert command[command.index("--episode-id") + 1] == line["episode_id"]
     assert "5 episodes (1 errors)" in result.stdout
     assert "eval" in result.stderr and "SR" in result.stderr  # the progress bar
 
@@ -390,7 +393,7 @@ def test_a_worker_that_dies_costs_only_its_episode(tmp_path):
     episodes = make_episodes()
     config = RunConfig()
     options = EvalOptions(agent="frontier", vlm="oracle", vlm_url=None, vlm_model=None,
-                          vlm_timeout=None, seed=0, config=config)
+                          vlm_timeout=None, seed=0, config=config, episodes_file="/data/e.json")
 
     def kill_soon():
         time.sleep(2.0)
@@ -404,6 +407,9 @@ def test_a_worker_that_dies_costs_only_its_episode(tmp_path):
     assert [x["scene_id"] for x in lines] == [episodes[2].scene_id, HABITAT_SCENE]
     assert "worker process died" in lines[0]["error"] and lines[0]["failure"] == OTHERS
     assert "Habitat" in lines[1]["error"]
+    for line in lines:  # the command that runs it alone, to see it fail again
+        assert line["command"][2:4] == ["--episodes", "/data/e.json"]
+        assert line["command"][line["command"].index("--scene-id") + 1] == line["scene_id"]
 
 
 # -- the files, without running episodes ------------------------------------------------------
