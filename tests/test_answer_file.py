@@ -128,6 +128,8 @@ def test_change_makes_the_edit_and_says_how_to_run_it(recorded, capsys):
     other = folder / f"oracle-change{number}.rrd"
     summary = compare(Recording(original), Recording(other))
     assert summary["first_divergence"]["step"] == lines[check]["step"]
+    assert summary["set_up"] == [["vlm", "oracle", f"replay:{changed}"],
+                                 ["vlm_then", None, "oracle"]]
     assert summary["b"]["vlm"] == f"replay:{changed}, handing over to oracle"
 
 

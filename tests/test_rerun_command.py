@@ -63,6 +63,13 @@ def test_a_runs_command_runs_it_again(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(elsewhere)
     assert main([*command[1:], "--out", "again.rrd"]) == 0
     assert_same_run(tmp_path / "first.rrd", elsewhere / "again.rrd")
+    assert compare(Recording(tmp_path / "first.rrd"),
+                   Recording(elsewhere / "again.rrd"))["set_up"] == []
+    # compare says what a run was changed in, here a setting nobody meant to change.
+    assert main([*command[1:], "--set", "episode.max_steps=150", "--out", "short.rrd"]) == 0
+    assert main(["compare", str(tmp_path / "first.rrd"), "short.rrd"]) == 0
+    assert ("Set up differently (a -> b): config episode.max_steps 200 -> 150."
+            in capsys.readouterr().out)
 
 
 def test_an_evaluated_episodes_command_runs_it_alone(tmp_path):

@@ -33,6 +33,7 @@ from app.recording_reader import (
     vlm_text,
 )
 from app.sinks import APPLICATION_ID, file_sink, safe_name
+from effinav.eval.run_setup import differences_text, setup_differences
 
 SIDES = ("a", "b")
 SUMMARY_CONTENT = ["/agent/action", "/agent/not_offered", "/vlm/**", "/episode/outcome",
@@ -76,8 +77,23 @@ def compare(a: Recording, b: Recording) -> dict:
     facts = {"a": run_facts(a), "b": run_facts(b)}
     return {
         **facts, "same_episode": facts["a"]["episode"] == facts["b"]["episode"],
-        "first_divergence": first_divergence(a, b),
+        "set_up": set_up_differences(a, b), "first_divergence": first_divergence(a, b),
     }
+
+
+def set_up_differences(a: Recording, b: Recording) -> list[list] | None:
+    """``[name, a's value, b's value]`` for the VLM and each setting the two runs differ in
+    (the rule of eval --compare, effinav.eval.run_setup); None when a recording keeps no
+    config. Two runs of one episode that part at a step part for what was changed: this says
+    what that was, a change nobody meant (another step limit) included. The VLM is compared
+    only where both recordings say which answered (older ones do not)."""
+    infos = [episode_info(recording) or {} for recording in (a, b)]
+    if any("config" not in info for info in infos):
+        return None
+    vlm_known = all("vlm" in info for info in infos)
+    setups = [{**((info["vlm"] or {"vlm": None}) if vlm_known else {}),
+               "config": info["config"]} for info in infos]
+    return [list(change) for change in setup_differences(*setups)]
 
 
 def run_facts(recording: Recording) -> dict:
@@ -166,6 +182,11 @@ def summary_markdown(summary: dict) -> str:
         lines.append(f"| {key} | {cells[0]} | {cells[1]} |")
     divergence = summary["first_divergence"]
     lines.append("")
+    changed = summary["set_up"]
+    if changed is not None:
+        lines += [f"Set up differently (a -> b): {differences_text(changed)}." if changed
+                  else "Set up alike: the same settings, and the same VLM where both "
+                  "recordings say which answered.", ""]
     if not summary["same_episode"]:
         episodes = [", ".join(f"{k} {summary[side]['episode'][k]}" for k in EPISODE_KEYS)
                     for side in SIDES]

@@ -12,15 +12,13 @@ came from the exploration decisions.
 
 from __future__ import annotations
 
-import json
-
 from effinav.eval.decisions import choice_totals, costliest_decisions
 from effinav.eval.metrics import aggregate
 from effinav.eval.paired import paired_ratio
 from effinav.eval.path_split import episode_split, path_split
 from effinav.eval.report import SPLIT_NOTE, method_name, pct, split_table, table
 from effinav.eval.results import result_key
-from effinav.eval.run_setup import setup_differences
+from effinav.eval.run_setup import differences_text, setup_differences
 from effinav.eval.summary import line_metrics
 
 
@@ -85,12 +83,7 @@ def _setup(run_a: dict | None, run_b: dict | None) -> list[str]:
     changed = setup_differences(run_a, run_b)
     if not changed:
         return ["set up alike: the same agent, VLM, seed, detector, episode file and settings"]
-    return ["set up differently (A -> B): "
-            + "; ".join(f"{name} {_shown(x)} -> {_shown(y)}" for name, x, y in changed)]
-
-
-def _shown(value) -> str:
-    return json.dumps(value) if isinstance(value, (str, bool)) or value is None else str(value)
+    return [f"set up differently (A -> B): {differences_text(changed)}"]
 
 
 def _spl_gain(common: list, a: dict, b: dict) -> list[str]:

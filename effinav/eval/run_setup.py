@@ -9,6 +9,7 @@ Both read the differences from here, so they agree on what counts as changed.
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
 from effinav.config import to_dict
@@ -36,6 +37,16 @@ def setup_differences(before: dict, now: dict) -> list[tuple[str, Any, Any]]:
     later = _with_defaults(now.get("config"), defaults)
     return changed + [(f"config {key}", _at(earlier, key), _at(later, key))
                       for key in _differences(earlier, later)]
+
+
+def differences_text(changed: list[tuple[str, Any, Any]]) -> str:
+    """:func:`setup_differences` in words: ``vlm "oracle" -> "oracle:0.2"; config
+    episode.max_steps 500 -> 300``."""
+    return "; ".join(f"{name} {_shown(x)} -> {_shown(y)}" for name, x, y in changed)
+
+
+def _shown(value) -> str:
+    return json.dumps(value) if isinstance(value, (str, bool)) or value is None else str(value)
 
 
 def _with_defaults(config, defaults):
