@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import multiprocessing
+import shlex
 import shutil
 import struct
 import subprocess
@@ -171,6 +172,19 @@ def test_report_has_the_papers_tables(first_run):
     for scene in {x["scene_id"] for x in lines_of(out)}:
         assert f"| `{scene}` |" in report
     assert "| **Avg** |" in report and "| cause | episodes | % of failures |" in report
+
+
+@pytest.mark.slow
+def test_the_report_lists_each_failure_with_the_command_that_runs_it_alone(first_run):
+    out, _ = first_run
+    lines, summary = lines_of(out), json.loads((out / "summary.json").read_text())
+    failed = [x for x in lines if not x["success"]]
+    assert len(summary["failed_episodes"]) == len(failed) >= 2  # the error line, a timeout
+    report = (out / "report.md").read_text()
+    for episode in summary["failed_episodes"]:
+        assert f"| {episode['episode_id']} | `{episode['scene_id']}` | {episode['goal']} | " \
+               f"{episode['failure']} |" in report
+        assert shlex.join(episode["command"]) + "\n" in report
 
 
 @pytest.mark.slow

@@ -2,13 +2,14 @@
 
 Tables: the baseline comparison (method | episodes | SR | SPL | EoS), the per-scene table
 (scene | episodes | SR | SPL | EoS, with an Avg row), EoS across scenes, per category, where
-the path went (searching or approaching), the costliest exploration choices, and the failure
-causes overall and by category.
+the path went (searching or approaching), the costliest exploration choices, the failure
+causes overall and by category, and each failed episode with the command that runs it alone.
 The PNG plots sit beside it and are linked.
 """
 
 from __future__ import annotations
 
+import shlex
 from pathlib import PurePath
 
 from effinav.eval.decisions import ChoiceTotals
@@ -154,4 +155,16 @@ def _failure_tables(s: dict) -> list[str]:
         out += table(["category", *FAILURE_CAUSES],
                      [[goal, *(counts[c] for c in FAILURE_CAUSES)]
                       for goal, counts in s["failures_by_category"].items()])
+    failed = s.get("failed_episodes") or []
+    if failed:
+        out += ["", "The failed episodes:", ""]
+        out += table(["episode", "scene", "goal", "cause", "why", "steps", "recording"],
+                     [[f["episode_id"], f"`{f['scene_id']}`", f["goal"], f["failure"],
+                       f["failure_detail"] or "", f["steps"], _recording(f["recording"])]
+                      for f in failed])
+        commands = [shlex.join(f["command"]) for f in failed if f["command"]]
+        if commands:
+            out += ["", "Each command runs one of them alone, with the same agent, VLM and "
+                    "settings, and records it (add `--out FILE.rrd` to say where), in the "
+                    "order of the table:", "", "```", *commands, "```"]
     return out

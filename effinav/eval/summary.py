@@ -79,5 +79,13 @@ def summarize_run(lines: list[dict], run: dict) -> dict:
         "path_split": split.as_json() if (split := path_split(lines)) else None,
         "choice_totals": totals.as_json() if (totals := choice_totals(lines)) else None,
         "costliest_decisions": [d.as_json() for d in costliest_decisions(lines)],
+        "failed_episodes": [failed_episode(line) for line in lines if line.get("failure")],
         **run,
     }
+
+
+def failed_episode(line: dict) -> dict:
+    """What the report lists of one failure: which episode, why, its recording if kept, and
+    the command that runs it alone (null in a line written before lines kept one)."""
+    return {key: line.get(key) for key in ("episode_id", "scene_id", "goal", "failure",
+                                            "failure_detail", "steps", "recording", "command")}
