@@ -22,7 +22,7 @@ USER_ERRORS = (ConfigError, FileNotFoundError, ValueError, SceneUnavailableError
 """Errors that mean "fix your input", printed as one line instead of a traceback."""
 
 COMMANDS = ["demo", "run", "episodes", "bench", "config", "inspect", "compare", "replay", "eval",
-            "live"]
+            "live", "whatif"]
 
 
 def build_parser() -> argparse.ArgumentParser:
