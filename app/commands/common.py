@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 from pathlib import Path
 
@@ -170,3 +171,11 @@ def resolve_run_config(args: argparse.Namespace):
     if getattr(args, "max_steps", None) is not None:
         overrides.append(f"episode.max_steps={args.max_steps}")
     return resolve(RunConfig(), args.config, overrides)
+
+
+def cpu_cores() -> int:
+    """CPU cores this process may use (the affinity mask where the OS has one): the default
+    number of runs at a time of ``eval`` and ``whatif``."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1

@@ -8,13 +8,13 @@ prints two finished runs side by side and writes nothing.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 from app.agent_setup import add_agent_args, check_agent_args, vlm_spec
 from app.commands.common import (
     add_config_args,
     add_parser,
+    cpu_cores,
     given_seed,
     int_at_least,
     resolve_run_config,
@@ -103,20 +103,13 @@ def main(args) -> int:
         recordings_dir=str(out / "recordings"),
         run_name=args.agent,
     )
-    workers = args.workers or (None if args.ray else _cores())
+    workers = args.workers or (None if args.ray else cpu_cores())
     summary = evaluate(EvalRun(episodes, options, out, str(Path(args.episodes).resolve()),
                                workers, resume=args.resume, ray_address=args.ray))
     eos = "-" if summary["EoS"] is None else f"{summary['EoS']:.3f}"
     print(f"{summary['episodes']} episodes ({summary['errors']} errors): SR {summary['SR']:.3f}"
           f" SPL {summary['SPL']:.3f} EoS {eos}; report: {out / 'report.md'}")
     return 0
-
-
-def _cores() -> int:
-    """CPU cores this process may use (the affinity mask where the OS has one)."""
-    if hasattr(os, "sched_getaffinity"):
-        return len(os.sched_getaffinity(0))
-    return os.cpu_count() or 1
 
 
 def compare(dir_a: str, dir_b: str) -> str:

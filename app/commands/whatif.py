@@ -4,12 +4,11 @@ again for each, and what every alternative would have cost or won (app.what_if).
 from __future__ import annotations
 
 import json
-import os
 import sys
 from pathlib import Path
 
 from app.answer_file import hand_over_spec
-from app.commands.common import add_parser, int_at_least, make_folder, rounded
+from app.commands.common import add_parser, cpu_cores, int_at_least, make_folder, rounded
 from app.recording_reader import Recording, episode_info, exchanges, outcome
 from app.what_if import alternatives, run_alternatives
 
@@ -67,7 +66,7 @@ def main(args) -> int:
         f"{recording.path.stem}-whatif")
     make_folder(folder, "--out")
     recorded = outcome(recording) or {}
-    workers = args.workers or len(os.sched_getaffinity(0))
+    workers = args.workers or cpu_cores()
     if not args.json:
         print(f"{recording.path}: {len(chosen)} alternative(s) of "
               f"{len({a.number for a in chosen})} decision(s), handing over to {then}; "
