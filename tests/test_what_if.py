@@ -17,9 +17,7 @@ from app.commands.compare import compare
 from app.recording_reader import Recording, exchanges
 from app.what_if import alternatives
 from tests.app_fixtures import scripted_recording
-
-EPISODE = ["--env", "sim", "--agent", "effinav", "--goal", "bed", "--seed", "5"]
-"""The house where the stand-in turns down its first picks at step 12 (tests/test_answer_file)."""
+from tests.test_answer_file import EPISODE  # the stand-in turns its first picks down at step 12
 
 
 @pytest.fixture(scope="module")
