@@ -48,8 +48,8 @@ def rerun_command(args: argparse.Namespace, config: RunConfig, asks_vlm: bool) -
         if (value is None or (name == "detector" and value == "auto")
                 or (name in ASKING and not asks_vlm)):
             continue
-        if name in PATHS:
-            value = os.path.abspath(value)
+        if name in PATHS or (name == "vlm_model" and os.path.exists(value)):
+            value = os.path.abspath(value)  # a local model's folder is a path too
         elif name == "vlm" and backend_name(value) == "replay":
             value = "replay:" + os.path.abspath(value.split(":", 1)[1])
         command += [flag, str(value)]

@@ -115,3 +115,15 @@ def test_a_live_run_keeps_no_command_and_a_frontier_run_no_vlm_flags():
                                                                    "command": None}
     assert rerun_command(args, RunConfig(), asks_vlm=False) == [
         "effinav", "run", "--env", "sim", "--seed", "3", "--agent", "frontier"]
+
+
+def test_a_local_models_folder_is_named_by_absolute_path_and_a_model_name_as_given(
+        tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "tiny-qwen").mkdir()
+    args = argparse.Namespace(agent="effinav", vlm="transformers", vlm_model="tiny-qwen")
+    command = rerun_command(args, RunConfig(), asks_vlm=True)
+    assert command[command.index("--vlm-model") + 1] == str(tmp_path / "tiny-qwen")
+    args.vlm, args.vlm_model = "openai", "Qwen/Qwen2.5-VL-7B-Instruct"
+    command = rerun_command(args, RunConfig(), asks_vlm=True)
+    assert command[command.index("--vlm-model") + 1] == "Qwen/Qwen2.5-VL-7B-Instruct"
