@@ -183,3 +183,16 @@ def test_it_writes_the_whole_run_or_nothing(recorded, capsys):
     assert "--answers writes every reply of the run" in capsys.readouterr().err
     with pytest.raises(ValueError, match="recorded before effinav kept every VLM reply"):
         replay_lines([{"step": 3, "module": "ego", "raw_answer": "2"}], "old.rrd")
+
+
+def test_a_run_that_asked_no_vlm_has_nothing_to_replay(tmp_path, capsys):
+    """The frontier agent asks nothing: no command asking a replay (run would refuse its
+    --vlm), but a line saying why the file is empty."""
+    frontier = tmp_path / "frontier.rrd"
+    assert main(["run", "--env", "sim", "--agent", "frontier", "--max-steps", "3",
+                 "--out", str(frontier)]) == 0
+    capsys.readouterr()
+    assert main(["inspect", str(frontier), "--answers", str(tmp_path / "none.jsonl")]) == 0
+    told = capsys.readouterr().out
+    assert "the run asked the VLM nothing, so there is nothing to replay" in told
+    assert "run it:" not in told and (tmp_path / "none.jsonl").read_text() == ""

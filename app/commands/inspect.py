@@ -102,11 +102,12 @@ def answer_file_report(report: dict, recording: Path, path: Path,
                        change: tuple[int, str] | None) -> dict:
     """Write the replay file of ``report``'s exchanges (``change`` = (number, answer) made);
     what was written, the backend to hand over to, and the command that asks the run again
-    with it (``run``), when the recording keeps its command."""
+    with it (``run``), when the recording keeps its command and its run asked a VLM (a
+    run that asked none refuses a ``--vlm``)."""
     answers = write_answer_file(report["exchanges"], path, str(recording), change)
     answers["then"] = hand_over_spec(report["vlm"])
     answers["recording"] = str(recording)
-    if report["command"]:
+    if report["command"] and report["vlm"]:
         suffix = f"-change{change[0]}" if change else "-replayed"
         out = recording.with_name(f"{recording.stem}{suffix}.rrd")
         then = answers["then"] if change else None  # unchanged, the file covers the run
@@ -220,6 +221,10 @@ def print_answers(answers: dict) -> None:
     """What --answers wrote, and the command line that asks the run again with it."""
     replay = f"--vlm replay:{answers['file']}"
     changed = answers.get("changed")
+    if not answers["lines"]:
+        print(f"wrote no VLM replies to {answers['file']}: the run asked the VLM nothing, so "
+              "there is nothing to replay")
+        return
     if changed is None:
         print(f"wrote {answers['lines']} VLM replies to {answers['file']}")
         how = replay
