@@ -116,3 +116,15 @@ def test_a_run_without_decisions_has_nothing_to_answer_otherwise(tmp_path, capsy
                  "--out", str(frontier)]) == 0
     assert main(["whatif", str(frontier), "--vlm-then", "oracle"]) == 2
     assert "holds no VLM decision to answer otherwise" in capsys.readouterr().err
+
+
+def test_an_alternative_that_cannot_run_shows_its_error_and_the_command_fails(recorded,
+                                                                              capsys):
+    """Handed over to a local model the recorded command names no folder for: each run stops
+    at its start-up check, and the row says why."""
+    folder, original = recorded
+    assert main(["whatif", str(original), "--exchanges", "2", "--vlm-then", "transformers",
+                 "--out", str(folder / "gone"), "--json"]) == 1
+    (result,) = json.loads(capsys.readouterr().out)["alternatives"]
+    assert "--vlm transformers needs the model folder" in result["error"]
+    assert "spl" not in result and "spl_change" not in result
