@@ -352,6 +352,10 @@ def test_compare_prints_both_runs_and_writes_nothing(first_run, tmp_path, capsys
                 f"{common.excess_m:.1f} |") in text
     assert {p: p.stat().st_mtime_ns for d in (a, b) for p in d.rglob("*")} == before
     assert "set up: unknown (a run folder has no run.json)" in text
+    # The moved episode, recorded as each run ran it (tests/test_rerun_command.py runs them).
+    name = f"{flipped['scene_id']}-{flipped['episode_id']}".replace("/", "_")
+    assert (shlex.join([*flipped["command"], "--out", f"A-{name}.rrd"]) + "\n") in text
+    assert f"effinav compare A-{name}.rrd B-{name}.rrd\n" in text
 
 
 @pytest.mark.slow

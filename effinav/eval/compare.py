@@ -12,6 +12,9 @@ came from the exploration decisions.
 
 from __future__ import annotations
 
+import re
+import shlex
+
 from effinav.eval.decisions import choice_totals, costliest_decisions
 from effinav.eval.metrics import aggregate
 from effinav.eval.paired import paired_ratio
@@ -151,7 +154,27 @@ def _largest_changes(common: list, a: dict, b: dict) -> list[str]:
             "the step to open first:", "",
             *table(["scene", "episode", "goal", "geodesic m", "SPL A", "SPL B", "ΔSPL",
                     "steps A", "steps B", "VLM calls B", "costliest choice A",
-                    "costliest choice B"], rows)]
+                    "costliest choice B"], rows), *_watch_commands(picks, a, b)]
+
+
+def _watch_commands(picks: list, a: dict, b: dict) -> list[str]:
+    """For each listed episode whose lines carry their commands (app.rerun_command), the
+    commands that record it as A ran it and as B ran it, and the compare of the two."""
+    found = []
+    for key in picks:
+        command_a, command_b = a[key].get("command"), b[key].get("command")
+        if not command_a or not command_b:
+            continue
+        name = re.sub(r"[^A-Za-z0-9._-]+", "_", f"{key[0]}-{key[1]}")
+        found += [f"# {key[0]} episode {key[1]}",
+                  shlex.join([*command_a, "--out", f"A-{name}.rrd"]),
+                  shlex.join([*command_b, "--out", f"B-{name}.rrd"]),
+                  f"effinav compare A-{name}.rrd B-{name}.rrd"]
+    if not found:
+        return []
+    return ["", "To watch them: each episode recorded as A ran it and as B ran it, then the "
+            "two side by side (where the first divergence is the step to open):", "", "```",
+            *found, "```"]
 
 
 def _costliest_choice(line: dict) -> str:
