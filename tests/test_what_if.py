@@ -80,6 +80,7 @@ def test_the_text_report_names_the_answer_that_mattered_most(recorded, capsys):
     (["--exchanges", "two"], "--exchanges wants exchange numbers"),
     (["--exchanges", "0"], "--exchanges wants exchange numbers"),
     (["--exchanges", "99"], "holds exchanges 1 to 6"),
+    (["--vlm-then", "bogus"], "--vlm-then bogus: unknown VLM backend; available: openai,"),
 ])
 def test_bad_exchanges_are_refused(recorded, capsys, flags, message):
     _, original = recorded

@@ -11,6 +11,7 @@ from app.answer_file import hand_over_spec
 from app.commands.common import add_parser, cpu_cores, int_at_least, make_folder, rounded
 from app.recording_reader import Recording, episode_info, exchanges, outcome
 from app.what_if import alternatives, run_alternatives
+from effinav.vlm.factory import available_backends, backend_name
 
 CONTENT = ["/vlm/**", "/episode/outcome", "/episode/info"]
 """All it reads of a recording: the exchanges, the outcome and how the run was made."""
@@ -52,11 +53,14 @@ def main(args) -> int:
     if not then:
         raise ValueError(f"{recording.path} does not say which VLM answered it live, so "
                          "nothing would answer after a changed answer: give --vlm-then SPEC")
+    if backend_name(then) not in available_backends():  # else every run fails the same way
+        raise ValueError(f"--vlm-then {then}: unknown VLM backend; available: "
+                         f"{', '.join(available_backends())}")
     asked = exchanges(recording)
     held = {e["number"] for e in asked}
     if numbers and not numbers <= held:
-        raise ValueError(f"--exchanges {args.exchanges}: {recording.path} holds exchanges "
-                         f"1 to {len(asked)}" if asked else f"{recording.path} holds none")
+        held_text = f"exchanges 1 to {len(asked)}" if asked else "no VLM exchange"
+        raise ValueError(f"--exchanges {args.exchanges}: {recording.path} holds {held_text}")
     chosen = alternatives(asked, numbers)
     if not chosen:
         raise ValueError(f"{recording.path} holds no VLM decision to answer otherwise "
