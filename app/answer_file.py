@@ -40,10 +40,16 @@ def replay_lines(exchanges: list[dict], source: str) -> list[dict]:
             raise ValueError(f"{source} was recorded before effinav kept every VLM reply (the "
                              f"exchange at step {exchange['step']} has none): record the run "
                              "again to replay it")
-        for index, reply in enumerate(replies, 1):
-            lines.append({**reply, "step": exchange["step"], "module": exchange["module"],
-                          "reply": f"{index}/{len(replies)}"})
+        lines += _labelled(exchange, replies)
     return lines
+
+
+def _labelled(exchange: dict, replies: list[dict], **extra) -> list[dict]:
+    """``replies`` as replay lines, each naming the exchange's step and module and which of
+    its replies it is (``1/2``, ``2/2``), plus ``extra``; the replay backend ignores them."""
+    return [{**reply, "step": exchange["step"], "module": exchange["module"],
+             "reply": f"{index}/{len(replies)}", **extra}
+            for index, reply in enumerate(replies, 1)]
 
 
 def parse_change(text: str) -> tuple[int, str]:
@@ -87,11 +93,8 @@ def changed_lines(exchanges: list[dict], number: int, answer: str, source: str) 
                          "exchange(s); effinav inspect lists them by number")
     exchange = exchanges[number - 1]
     replies = changed_replies(exchange, answer)
-    lines = replay_lines(exchanges[:number - 1], source)
-    for index, reply in enumerate(replies, 1):
-        lines.append({**reply, "step": exchange["step"], "module": exchange["module"],
-                      "reply": f"{index}/{len(replies)}", "changed": True})
-    return lines
+    return replay_lines(exchanges[:number - 1], source) + _labelled(exchange, replies,
+                                                                    changed=True)
 
 
 def write_answer_file(exchanges: list[dict], path: Path, source: str,

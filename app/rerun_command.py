@@ -17,6 +17,7 @@ import json
 import os
 
 from effinav.config import to_dict
+from effinav.eval.run_setup import config_differences
 from effinav.settings import RunConfig
 from effinav.vlm.factory import backend_name
 
@@ -60,19 +61,9 @@ def setting_flags(config: RunConfig) -> list[str]:
     """``--set section.key=value`` for every setting of ``config`` that is not the default;
     the values are JSON, which ``--set`` reads (as YAML) back to the same value."""
     flags = []
-    for key, value in _differences(to_dict(config), to_dict(RunConfig())):
+    for key, _, value in config_differences(to_dict(RunConfig()), to_dict(config)):
         flags += ["--set", f"{key}={json.dumps(value)}"]
     return flags
-
-
-def _differences(given: dict, default: dict, prefix: str = "") -> list[tuple[str, object]]:
-    found = []
-    for key, value in given.items():
-        if isinstance(value, dict):
-            found += _differences(value, default.get(key, {}), f"{prefix}{key}.")
-        elif value != default.get(key):
-            found.append((f"{prefix}{key}", value))
-    return found
 
 
 def asking_replay(command: list[str], replay_file: str, then: str | None,

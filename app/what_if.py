@@ -19,7 +19,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
-from app.answer_file import changed_lines
+from app.answer_file import write_answer_file
 from app.rerun_command import asking_replay
 
 DECISIONS = ("ego", "check")
@@ -73,9 +73,7 @@ def run_alternatives(exchanges: list[dict], chosen: list[Alternative], command: 
 
     def one(alternative: Alternative) -> dict:
         answers = folder / f"{alternative.name}.jsonl"
-        lines = changed_lines(exchanges, alternative.number, alternative.answer, source)
-        answers.write_text("".join(json.dumps(line) + "\n" for line in lines),
-                           encoding="utf-8")
+        write_answer_file(exchanges, answers, source, (alternative.number, alternative.answer))
         recording = folder / f"{alternative.name}.rrd"
         run = asking_replay(command, str(answers), then, str(recording)) + ["--json"]
         done = subprocess.run([sys.executable, "-m", "app.cli", *run[1:]],

@@ -32,11 +32,17 @@ def setup_differences(before: dict, now: dict) -> list[tuple[str, Any, Any]]:
 
     changed = [(key, value(before, key), value(now, key)) for key in SAME_RUN_KEYS
                if value(before, key) != value(now, key)]
+    return changed + [(f"config {key}", x, y)
+                      for key, x, y in config_differences(before.get("config"), now.get("config"))]
+
+
+def config_differences(before, now) -> list[tuple[str, Any, Any]]:
+    """``(SECTION.KEY, before's value, now's value)`` for each setting of two config dicts
+    that differs, in key order; a setting added since ``before`` was written counts as its
+    default there."""
     defaults = to_dict(RunConfig())
-    earlier = _with_defaults(before.get("config"), defaults)
-    later = _with_defaults(now.get("config"), defaults)
-    return changed + [(f"config {key}", _at(earlier, key), _at(later, key))
-                      for key in _differences(earlier, later)]
+    earlier, later = _with_defaults(before, defaults), _with_defaults(now, defaults)
+    return [(key, _at(earlier, key), _at(later, key)) for key in _differences(earlier, later)]
 
 
 def differences_text(changed: list[tuple[str, Any, Any]]) -> str:
